@@ -1,0 +1,486 @@
+"""The project's benchmarks: every one through this master and through libcosim, one table.
+
+    python benchmarks/run.py [--repeat N] [--only NAME ...] [--no-libcosim] [--profile NAME]
+
+Benchmarks (``--only`` takes these names):
+
+- ``puma_on_msd``: scenarios/puma_on_msd.toml as is (four Python FMUs, 8 s simulated);
+- ``z_sine_python``: scenarios/trajectory_z_sine.toml as is (3 s, Python FMUs);
+- ``z_sine_c``: the same with the actuators instance swapped to the native C twin
+  (``component = "actuators_c"``);
+- ``master_null_pair``: the master's own cost per base tick: two do-nothing native FMUs
+  (benchmarks/null_fmu/), ``fast`` at 1/2900 s and ``slow`` at 1/100 s, 6 reals each way,
+  all 24 outputs recorded at 1/100 s and one stop condition that never holds.
+
+Per benchmark: wall time of ``Execution(scenario).run()`` (median of ``--repeat``; includes
+instantiation and initialization, not loading the scenario or writing results), real-time
+factor, the share of wall time inside each instance's FMI calls (doStep, get, set, as the
+master times them) and the master's share (the rest), and libcosim's wall time on the
+same FMUs, graph and rates (``master.libcosim.run_libcosim``, in a child process),
+measured in the same invocation, repetitions interleaved with ours. See
+benchmarks/README.md for how to read the table. ``--profile NAME`` runs one repetition of
+a benchmark under cProfile and prints the top functions, in microseconds per base tick.
+
+Machines are shared and noisy: compare medians of one invocation only.
+"""
+from __future__ import annotations
+
+import argparse
+import cProfile
+import io
+import json
+import math
+import os
+import platform
+import pstats
+import statistics
+import subprocess
+import sys
+import tempfile
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+HERE = Path(__file__).resolve().parent
+SCENARIOS = ROOT / "scenarios"
+
+
+# -- the master: every use of its internals is here (it is being restructured) -------------
+
+@dataclass
+class Info:
+    """What a benchmark needs to know of a loaded scenario."""
+    ticks: int            #: base steps from start to stop
+    simulated: float      #: s
+    instances: list[str]
+
+
+@dataclass
+class Run:
+    """One run through this master."""
+    wall: float                       #: s, whole Execution.run (instantiate .. free)
+    initialization: float             #: s of it before the first step
+    inside: dict[str, float]          #: s inside each instance's FMI calls
+    steps: dict[str, int]
+    error: Exception | None
+
+
+@dataclass
+class LibcosimRun:
+    """One run through libcosim."""
+    wall: float                       #: s, as run_libcosim reports it (see master_api)
+    error: Exception | None
+    versions: dict[str, str] = field(default_factory=dict)
+
+
+def master_api():
+    """(load, run, libcosim): the three calls the benchmarks make into the master.
+
+    - ``load(path) -> (scenario, Info)``: validate, build the FMUs and extract them (all
+      outside the timing: ``FmuFile.unzip_dir`` extracts once per process, lazily, so the
+      first run would otherwise pay it);
+    - ``run(scenario) -> Run``: ``Execution(scenario).run()`` and its ``RunStats``;
+    - ``libcosim(path) -> LibcosimRun``: ``run_libcosim(path)`` (a child process that
+      loads the scenario file). Its ``wall`` is measured in the child from before
+      ``CosimExecution.from_osp_config_file`` (which unzips and instantiates the FMUs) to
+      the end of the stepping: it includes FMU loading and initialization, not the
+      child's start, its scenario load or writing libcosim's configuration.
+    """
+    import master
+    from master.execution import Execution
+    from master.libcosim import run_libcosim
+
+    def load(path: Path):
+        scenario = master.load(path)
+        for inst in scenario.instances.values():
+            inst.fmu.unzip_dir   # noqa: B018  (extract now)
+        return scenario, Info(ticks=scenario.n_ticks, simulated=float(scenario.stop - scenario.start),
+                              instances=list(scenario.instances))
+
+    def run(scenario) -> Run:
+        outcome = Execution(scenario).run()
+        st = outcome.stats
+        return Run(wall=st.wall, initialization=st.initialization, inside=dict(st.inside_fmus),
+                   steps=dict(st.steps), error=outcome.error)
+
+    def libcosim(path: Path) -> LibcosimRun:
+        r = run_libcosim(path)
+        return LibcosimRun(wall=r.wall, error=r.error, versions=dict(r.versions))
+
+    return load, run, libcosim
+
+
+# -- scenario variants: TOML data in, TOML file out ------------------------------------------
+
+def _toml_key(key: str) -> str:
+    bare = key and all(ch.isalnum() or ch in "-_" for ch in key)
+    return key if bare else json.dumps(key)
+
+
+def _toml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        return repr(v) if math.isfinite(v) else ("nan" if math.isnan(v) else ("inf" if v > 0 else "-inf"))
+    if isinstance(v, str):
+        return json.dumps(v)   # a JSON string (\uXXXX for non-ASCII) is a TOML basic string
+    if isinstance(v, list):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{ " + ", ".join(f"{_toml_key(k)} = {_toml_value(x)}" for k, x in v.items()) + " }"
+    raise TypeError(f"cannot write {type(v).__name__} {v!r} as TOML")
+
+
+def _is_table(v) -> bool:
+    return isinstance(v, dict)
+
+
+def _is_table_array(v) -> bool:
+    return isinstance(v, list) and bool(v) and all(isinstance(x, dict) for x in v)
+
+
+def toml_dumps(data: dict) -> str:
+    """TOML text of ``data`` (the subset scenarios use: tables, arrays of tables, strings,
+    numbers, Booleans, arrays, inline tables). The caller checks the round trip."""
+    lines: list[str] = []
+
+    def table(path: list[str], t: dict) -> None:
+        scalars = {k: v for k, v in t.items() if not _is_table(v) and not _is_table_array(v)}
+        if path and (scalars or not t):
+            lines.append("[" + ".".join(_toml_key(p) for p in path) + "]")
+        for k, v in scalars.items():
+            lines.append(f"{_toml_key(k)} = {_toml_value(v)}")
+        if scalars:
+            lines.append("")
+        for k, v in t.items():
+            if _is_table(v):
+                table(path + [k], v)
+            elif _is_table_array(v):
+                for item in v:
+                    lines.append("[[" + ".".join(_toml_key(p) for p in path + [k]) + "]]")
+                    for ik, iv in item.items():
+                        if _is_table(iv) or _is_table_array(iv):
+                            raise TypeError(f"nested table {k}.{ik} in an array of tables is not supported")
+                        lines.append(f"{_toml_key(ik)} = {_toml_value(iv)}")
+                    lines.append("")
+
+    table([], data)
+    return "\n".join(lines)
+
+
+def write_scenario(data: dict, path: Path, base_dir: Path) -> Path:
+    """Write scenario ``data`` (as read from a file in ``base_dir``) to ``path``, with
+    every relative file reference (an instance's ``fmu``, a ``{ path = ... }`` parameter)
+    made absolute against ``base_dir``; refuses to write anything the TOML does not read
+    back identically."""
+    def absolute(v):
+        if isinstance(v, dict):
+            if set(v) == {"path"} and isinstance(v["path"], str):   # a file parameter, anywhere
+                return {"path": str((base_dir / v["path"]).resolve())}
+            return {k: absolute(x) for k, x in v.items()}
+        if isinstance(v, list):
+            return [absolute(x) for x in v]
+        return v
+
+    data = absolute(data)
+    for inst in data.get("instances", {}).values():
+        if isinstance(inst, dict) and isinstance(inst.get("fmu"), str):
+            inst["fmu"] = str((base_dir / inst["fmu"]).resolve())
+    text = toml_dumps(data)
+    if tomllib.loads(text) != data:
+        raise RuntimeError(f"writing the scenario variant {path.name}: the TOML written does not read back "
+                           "as the data (toml_dumps cannot write something in it)")
+    path.write_text(f"# benchmark variant written by benchmarks/run.py\n{text}", encoding="utf-8")
+    return path
+
+
+def z_sine_c(tmp: Path) -> Path:
+    """scenarios/trajectory_z_sine.toml with the actuators instance on the native twin."""
+    src = SCENARIOS / "trajectory_z_sine.toml"
+    data = tomllib.loads(src.read_text(encoding="utf-8"))
+    inst = data.get("instances", {}).get("actuators", {})
+    if inst.get("component") != "actuators":
+        raise RuntimeError(f"{src}: expected [instances.actuators] component = \"actuators\", found "
+                           f"{inst!r}; update benchmarks/run.py")
+    inst["component"] = "actuators_c"
+    return write_scenario(data, tmp / "trajectory_z_sine_c.toml", src.parent)
+
+
+NULL_STOP = 20          #: s simulated by the null pair: 58 000 base ticks, about 1 s of wall time (2026)
+NULL_STOP_WHEN = "fast.y[1] > 1e30"
+
+
+def null_pair_data(fmu: Path, stop: float = NULL_STOP, stop_when: bool = True) -> dict:
+    sim = {"description": "two do-nothing native FMUs: the master's own cost per base tick",
+           "start": 0, "stop": stop, "base_step": "1/2900", "algorithm": "jacobi"}
+    if stop_when:
+        sim["stop_when"] = [NULL_STOP_WHEN]   # never holds, but is checked
+    return {
+        "simulation": sim,
+        "instances": {"fast": {"fmu": str(fmu), "step": "1/2900"},
+                      "slow": {"fmu": str(fmu), "step": "1/100"}},
+        "connections": [{"from": "fast.y[1:6]", "to": "slow.u[1:6]"},
+                        {"from": "slow.y[1:6]", "to": "fast.u[1:6]"}],
+        "record": {"interval": "1/100", "variables": ["fast.y[1:12]", "slow.y[1:12]"]},
+    }
+
+
+def master_null_pair(tmp: Path) -> Path:
+    sys.path.insert(0, str(HERE / "null_fmu"))
+    try:
+        import build as null_build   # benchmarks/null_fmu/build.py
+    finally:
+        sys.path.pop(0)
+    fmu = null_build.build()
+    return write_scenario(null_pair_data(fmu), tmp / "master_null_pair.toml", tmp)
+
+
+BENCHMARKS = {
+    "puma_on_msd": lambda tmp: SCENARIOS / "puma_on_msd.toml",
+    "z_sine_python": lambda tmp: SCENARIOS / "trajectory_z_sine.toml",
+    "z_sine_c": z_sine_c,
+    "master_null_pair": master_null_pair,
+}
+
+
+# -- machine -------------------------------------------------------------------------------
+
+def machine() -> list[str]:
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.lower().startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    from importlib.metadata import PackageNotFoundError, version
+
+    def v(pkg: str) -> str:
+        try:
+            return version(pkg)
+        except PackageNotFoundError:
+            return "-"
+    try:
+        commit = subprocess.run(["git", "-C", str(ROOT), "describe", "--always", "--dirty"],
+                                capture_output=True, text=True, timeout=10).stdout.strip() or "?"
+    except (OSError, subprocess.SubprocessError):
+        commit = "?"
+    return [f"machine: {platform.platform()}; CPU {cpu}; {os.cpu_count()} CPUs",
+            f"python {platform.python_version()}, numpy {v('numpy')}, fmpy {v('fmpy')}, "
+            f"libcosimpy {v('libcosimpy')}; tree {commit}"]
+
+
+# -- measuring -------------------------------------------------------------------------------
+
+@dataclass
+class Result:
+    name: str
+    info: Info
+    ours: list[Run] = field(default_factory=list)
+    libcosim: list[float] = field(default_factory=list)       #: s, libcosim's walls
+    libcosim_failure: str | None = None
+    libcosim_versions: dict[str, str] = field(default_factory=dict)
+    libcosim_setup: float | None = None         #: s: wall of a libcosim run of one record interval
+    libcosim_no_stop: list[float] = field(default_factory=list)   #: null pair without stop_when
+    failure: str | None = None
+
+
+def med(xs) -> float:
+    return statistics.median(xs) if xs else float("nan")
+
+
+def short_variant(path: Path, tmp: Path, tag: str, **sim_changes) -> Path:
+    """``path`` with [simulation] keys replaced (e.g. a shorter stop), written in ``tmp``."""
+    data = tomllib.loads(path.read_text(encoding="utf-8"))
+    data["simulation"].update(sim_changes)
+    return write_scenario(data, tmp / f"{path.stem}_{tag}.toml", path.parent)
+
+
+def measure(name: str, path: Path, tmp: Path, repeat: int, with_libcosim: bool, log) -> Result:
+    load, run, libcosim = master_api()
+    scenario, info = load(path)
+    res = Result(name, info)
+    lc_ok = with_libcosim
+
+    def lc_run(p: Path) -> float | None:
+        """libcosim's wall for ``p``, or None (and the reason noted) if libcosim fails."""
+        nonlocal lc_ok
+        try:
+            lc = libcosim(p)
+            failure = None if lc.error is None else f"{type(lc.error).__name__}: {lc.error}"
+        except Exception as exc:   # run_libcosim raises what the child reported
+            lc, failure = None, f"{type(exc).__name__}: {exc}"
+        if failure is not None:
+            res.libcosim_failure = failure
+            lc_ok = False
+            log(f"  {name}: libcosim failed, no libcosim numbers for this benchmark: {failure}")
+            return None
+        if not res.libcosim_versions:
+            res.libcosim_versions = lc.versions
+        return lc.wall
+
+    for i in range(repeat):   # interleaved: drifts in machine load hit both
+        r = run(scenario)
+        if r.error is not None:
+            res.failure = f"ours: {type(r.error).__name__}: {r.error}"
+            return res
+        res.ours.append(r)
+        msg = f"  {name} {i + 1}/{repeat}: ours {r.wall:.3f} s"
+        if lc_ok:
+            w = lc_run(path)
+            if w is None:
+                res.libcosim.clear()   # no median of a partial set
+            else:
+                res.libcosim.append(w)
+                msg += f", libcosim {w:.3f} s"
+        log(msg)
+    if lc_ok:
+        from fractions import Fraction
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        sim = data["simulation"]
+        interval = data.get("record", {}).get("interval", sim.get("base_step"))
+        short_stop = str(Fraction(str(sim.get("start", 0))) + Fraction(str(interval)))
+        res.libcosim_setup = lc_run(short_variant(path, tmp, "setup", stop=short_stop))
+        if res.libcosim_setup is not None:
+            log(f"  {name}: libcosim setup (a run of one record interval) {res.libcosim_setup:.3f} s")
+    if lc_ok and name == "master_null_pair":
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        data["simulation"].pop("stop_when", None)
+        no_stop = write_scenario(data, tmp / f"{path.stem}_no_stop_when.toml", path.parent)
+        for _ in range(repeat):
+            if (w := lc_run(no_stop)) is not None:
+                res.libcosim_no_stop.append(w)
+        if res.libcosim_no_stop:
+            log(f"  {name}: libcosim without stop_when {med(res.libcosim_no_stop):.3f} s")
+    return res
+
+
+# -- the table -----------------------------------------------------------------------------
+
+def table(results: list[Result], repeat: int) -> list[str]:
+    head = ["benchmark", "sim s", "ticks", "wall s", "RTF", "init s", "master %", "inside FMUs % (per instance)",
+            "libcosim s", "lc setup s", "lc/ours", "lc/ours step"]
+    rows = []
+    notes = []
+    for r in results:
+        if r.failure:
+            rows.append([r.name, f"{r.info.simulated:g}", str(r.info.ticks), "FAILED"] + [""] * (len(head) - 4))
+            notes.append(f"{r.name}: {r.failure}")
+            continue
+        wall = med([x.wall for x in r.ours])
+        init = med([x.initialization for x in r.ours])
+        share = {n: med([x.inside[n] / x.wall for x in r.ours]) for n in r.info.instances}
+        master_share = med([1 - sum(x.inside.values()) / x.wall for x in r.ours])
+        per = ", ".join(f"{n} {100 * s:.1f}" for n, s in share.items())
+        lc = lc_setup = ratio = ratio_step = ""
+        if r.libcosim_failure:
+            notes.append(f"{r.name}: libcosim failed: {r.libcosim_failure}")
+            if not r.libcosim:
+                lc = "failed"
+        if r.libcosim:
+            lw = med(r.libcosim)
+            lc = f"{lw:.3f}"
+            ratio = f"{lw / wall:.2f}"
+            if r.libcosim_setup is not None:
+                lc_setup = f"{r.libcosim_setup:.3f}"
+                ratio_step = f"{(lw - r.libcosim_setup) / (wall - init):.2f}"
+        rows.append([r.name, f"{r.info.simulated:g}", str(r.info.ticks), f"{wall:.3f}",
+                     f"{r.info.simulated / wall:.2f}", f"{init:.3f}", f"{100 * master_share:.1f}", per,
+                     lc, lc_setup, ratio, ratio_step])
+        if r.name == "master_null_pair":
+            ticks = r.info.ticks
+            master_us = med([(x.wall - sum(x.inside.values())) / ticks for x in r.ours]) * 1e6
+            loop_us = med([(x.wall - x.initialization - sum(x.inside.values())) / ticks for x in r.ours]) * 1e6
+            inside_us = med([sum(x.inside.values()) / ticks for x in r.ours]) * 1e6
+            line = (f"master_null_pair, per base tick ({ticks} ticks; fast steps every tick, slow every 29th): "
+                    f"master (wall - inside FMU calls) {master_us:.2f} us (stepping loop only {loop_us:.2f} us), "
+                    f"inside FMU calls {inside_us:.2f} us, wall {1e6 * wall / ticks:.2f} us")
+            if r.libcosim:
+                line += f"; libcosim wall {1e6 * med(r.libcosim) / ticks:.2f} us"
+                if r.libcosim_setup is not None:
+                    line += (f" (less setup {1e6 * (med(r.libcosim) - r.libcosim_setup) / ticks:.2f}"
+                             " us)")
+                if r.libcosim_no_stop:
+                    line += (f", libcosim without the stop condition {1e6 * med(r.libcosim_no_stop) / ticks:.2f} us"
+                             " (run_libcosim then steps 29 ticks per call instead of 1)")
+            notes.append(line)
+    widths = [max(len(head[j]), *(len(row[j]) for row in rows)) if rows else len(head[j]) for j in range(len(head))]
+    fmt = lambda cells: "  ".join(c.rjust(w) if j not in (0, 7) else c.ljust(w)  # noqa: E731
+                                  for j, (c, w) in enumerate(zip(cells, widths)))
+    out = [fmt(head), fmt(["-" * w for w in widths])] + [fmt(row) for row in rows]
+    out.append("")
+    out.append(f"medians of {repeat}; wall: Execution.run (instantiate .. free), init: its part before the first "
+               "step; RTF: simulated / wall;")
+    out.append("master %: wall outside FMU calls; inside FMUs: doStep/get/set as the master times them; "
+               "libcosim s: run_libcosim's wall (FMU loading + initialization + stepping, in a fresh process);")
+    out.append("lc setup s: libcosim's wall for one record interval (one run); lc/ours: libcosim s / wall s; "
+               "lc/ours step: (libcosim s - lc setup s) / (wall s - init s). > 1: we are faster.")
+    return out + [""] + notes
+
+
+# -- profile ---------------------------------------------------------------------------------
+
+def profile(name: str, path: Path, top: int = 30) -> list[str]:
+    load, run, _ = master_api()
+    scenario, info = load(path)
+    run(scenario)   # warm: imports, first instantiation
+    prof = cProfile.Profile()
+    prof.enable()
+    r = run(scenario)
+    prof.disable()
+    stats = pstats.Stats(prof)
+    ticks = info.ticks
+    total = sum(v[2] for v in stats.stats.values())   # tottime of everything
+    rows = sorted(stats.stats.items(), key=lambda kv: kv[1][2], reverse=True)[:top]
+    out = [f"cProfile of one run of {name} ({ticks} ticks; wall under the profiler {r.wall:.3f} s, "
+           f"{1e6 * r.wall / ticks:.1f} us/tick; profiler overhead inflates every number, read the shares)",
+           f"{'us/tick':>8}  {'share':>6}  {'calls/tick':>10}  function (own time, callees excluded)"]
+    for (file, line, func), (cc, nc, tt, ct, callers) in rows:
+        where = f"{Path(file).name}:{line}" if line else file
+        out.append(f"{1e6 * tt / ticks:8.2f}  {100 * tt / total:5.1f}%  {nc / ticks:10.2f}  {func}  ({where})")
+    buf = io.StringIO()
+    pstats.Stats(prof, stream=buf).sort_stats("cumulative").print_stats(15)
+    return out + ["", "by cumulative time:", buf.getvalue()]
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--repeat", type=int, default=5, help="repetitions per benchmark (default 5)")
+    ap.add_argument("--only", nargs="+", choices=list(BENCHMARKS), metavar="NAME",
+                    help=f"run only these ({', '.join(BENCHMARKS)})")
+    ap.add_argument("--no-libcosim", action="store_true", help="skip the libcosim runs")
+    ap.add_argument("--profile", choices=list(BENCHMARKS), metavar="NAME",
+                    help="instead of the table: one run of NAME under cProfile, top costs per base tick")
+    args = ap.parse_args(argv)
+    if args.repeat < 1:
+        ap.error("--repeat must be at least 1")
+
+    def log(msg: str) -> None:
+        print(msg, file=sys.stderr, flush=True)
+
+    for line in machine():
+        print(line, flush=True)
+    with tempfile.TemporaryDirectory(prefix="ves_bench_") as tmp:
+        tmp = Path(tmp)
+        if args.profile:
+            print("\n".join(profile(args.profile, BENCHMARKS[args.profile](tmp))))
+            return 0
+        results = []
+        for name in args.only or list(BENCHMARKS):
+            log(f"{name}:")
+            results.append(measure(name, BENCHMARKS[name](tmp), tmp, args.repeat, not args.no_libcosim, log))
+    versions = next((r.libcosim_versions for r in results if r.libcosim_versions), None)
+    if versions:
+        print("libcosim: " + ", ".join(f"{k} {v}" for k, v in versions.items()))
+    print()
+    print("\n".join(table(results, args.repeat)))
+    return 1 if any(r.failure for r in results) else 0
+
+
+if __name__ == "__main__":
+    sys.path.insert(0, str(ROOT))
+    sys.exit(main())
