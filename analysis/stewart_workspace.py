@@ -30,7 +30,8 @@ import sys
 import numpy as np
 
 from components.stewart import kinematics as kin
-from components.stewart.geometry import INCH_M, load_geometry
+from components.stewart.geometry import load_geometry
+from components.units import INCH_M
 
 AXES = ("x", "y", "z", "alpha", "beta", "gamma")
 

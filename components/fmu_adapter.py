@@ -28,7 +28,7 @@ class Var:
 
     name: str
     kind: str                 #: "real", "integer", "boolean" or "string"
-    causality: str            #: "parameter", "input" or "output"
+    causality: str            #: "parameter", "calculatedParameter", "input" or "output"
     description: str
     unit: str | None = None
     start: object = None      #: required for parameters and inputs
@@ -39,7 +39,7 @@ class Var:
     def effective_variability(self) -> str:
         if self.variability:
             return self.variability
-        if self.causality == "parameter":
+        if self.causality in ("parameter", "calculatedParameter"):
             return "fixed"
         return "discrete"
 

@@ -243,6 +243,16 @@ def _serialize(root: Element) -> bytes:
     return b'<?xml version="1.0" encoding="UTF-8"?>\n' + tostring(root, encoding="utf-8")
 
 
+#: FMI ``initial`` attribute by causality (outputs: the default, calculated).
+_INITIAL = {"parameter": "exact", "calculatedParameter": "calculated"}
+
+
+def _initial_unknowns(table: list[Var]) -> list[Var]:
+    """FMI 2.0 section 2.2.8 / FMI 3.0 2.4.8: outputs and calculated parameters, in
+    value-reference order."""
+    return [v for v in table if v.causality in ("output", "calculatedParameter")]
+
+
 def _init_dependencies(table: list[Var], v: Var, ref) -> list:
     """What an output's initial value depends on: the parameters, and the inputs if it says so."""
     return sorted(ref(u) for u in table if u.causality == "parameter"
@@ -269,8 +279,8 @@ def model_description_xml(cls, identifier: str, guid: str, component: str) -> by
     for vr, v in enumerate(table):
         attrs = {"name": v.name, "valueReference": str(vr), "description": v.description,
                  "causality": v.causality, "variability": v.effective_variability}
-        if v.causality == "parameter":
-            attrs["initial"] = "exact"
+        if v.causality in _INITIAL:
+            attrs["initial"] = _INITIAL[v.causality]
         sv = SubElement(mv, "ScalarVariable", attrs)
         tag = {"real": "Real", "integer": "Integer", "boolean": "Boolean", "string": "String"}[v.kind]
         type_attrs = {}
@@ -286,8 +296,9 @@ def model_description_xml(cls, identifier: str, guid: str, component: str) -> by
         out = SubElement(ms, "Outputs")
         for v in outputs:  # discrete components: no direct feedthrough within a step
             SubElement(out, "Unknown", {"index": str(index[v.name]), "dependencies": ""})
+    if outputs or any(v.causality == "calculatedParameter" for v in table):
         init = SubElement(ms, "InitialUnknowns")
-        for v in outputs:
+        for v in _initial_unknowns(table):
             deps = _init_dependencies(table, v, lambda u: index[u.name])
             SubElement(init, "Unknown", {"index": str(index[v.name]), "dependencies": " ".join(map(str, deps))})
     return _serialize(root)
@@ -319,8 +330,8 @@ def model_description_xml3(cls, identifier: str, guid: str, component: str) -> b
         tag = {"real": "Float64", "integer": "Int32", "boolean": "Boolean", "string": "String"}[v.kind]
         attrs = {"name": v.name, "valueReference": str(vr), "description": v.description,
                  "causality": v.causality, "variability": v.effective_variability}
-        if v.causality == "parameter":
-            attrs["initial"] = "exact"
+        if v.causality in _INITIAL:
+            attrs["initial"] = _INITIAL[v.causality]
         if v.unit and v.kind == "real":
             attrs["unit"] = v.unit
         if v.start is not None and v.kind != "string":
@@ -333,7 +344,7 @@ def model_description_xml3(cls, identifier: str, guid: str, component: str) -> b
     outputs = [v for v in table if v.causality == "output"]
     for v in outputs:
         SubElement(ms, "Output", {"valueReference": str(vr_of[v.name]), "dependencies": ""})
-    for v in outputs:
+    for v in _initial_unknowns(table):
         deps = _init_dependencies(table, v, lambda u: vr_of[u.name])
         SubElement(ms, "InitialUnknown", {"valueReference": str(vr_of[v.name]),
                                           "dependencies": " ".join(map(str, deps))})
@@ -366,6 +377,8 @@ def _check_table(table: list[Var], component: str) -> None:
             problems.append(f"{where}: needs a description")
         if v.causality in ("parameter", "input") and v.start is None:
             problems.append(f"{where}: parameters and inputs need a start value")
+        if v.causality == "calculatedParameter" and v.start is not None:
+            problems.append(f"{where}: a calculated parameter has no start value")
     if problems:
         raise ValueError("bad variable table:\n  " + "\n  ".join(problems))
 

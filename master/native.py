@@ -154,6 +154,7 @@ def _table_macros(table) -> list[str]:
 def generated_header(guid: str) -> str:
     """The C header with every number the C code takes from the Python sources."""
     from components.actuators import servo
+    from components.units import INCH_M
     from components.actuators.fmu import Actuators
     from components.stewart import kinematics
     if tuple(servo.FILTER_LOCATIONS) != ("reference", "velocity", "acceleration", "none"):
@@ -208,7 +209,7 @@ def generated_header(guid: str) -> str:
         f"#define VES_DA_MAX_WORD {_hex(p.da_max_word)}",
         f"#define VES_DA_VOLTS_PER_DIGIT {_hex(p.da_volts_per_digit)}",
         f"#define VES_SERVO_AMP_MA_PER_V {_hex(p.servo_amp_mA_per_V)}",
-        f"#define VES_INCH_M {_hex(servo.INCH_M)}",
+        f"#define VES_INCH_M {_hex(INCH_M)}",
         "",
         "/* -- forward kinematics (kinematics.forward_kinematics defaults, _ROUNDOFF_STEP) -- */",
         f"#define VES_FK_TOL {_hex(fk['tol'].default)}",

@@ -23,7 +23,8 @@ from .timebase import MAX_TICKS_PER_STEP, format_time, fraction_gcd, parse_time,
 #: Resolves a built-in component name (and FMI version) to an FMU path, building it if needed.
 ComponentResolver = Callable[[str, str], Path]
 
-_TOP_KEYS = {"simulation", "instances", "connections", "record", "output", "plots"}
+_TOP_KEYS = {"simulation", "parameters", "instances", "connections", "record", "output", "plots"}
+_SHARED_KEYS = {"value", "bind", "description"}
 _SIM_KEYS = {"description", "start", "stop", "base_step", "algorithm", "order", "seed",
              "stop_when", "stop_report"}
 _INSTANCE_KEYS = {"component", "fmu", "fmi", "step", "parameters", "start"}
@@ -60,6 +61,21 @@ class Connection:
 
 
 @dataclass(frozen=True)
+class SharedParameter:
+    """One value bound into parameters of several instances (``[parameters.<name>]``).
+
+    The master only copies the value; what the parameters mean, and why they must agree,
+    is the components' business (e.g. the legs' Kp and the controller's limit derived
+    from it). SSP export writes it as a system-level parameter with connections.
+    """
+
+    name: str
+    value: object
+    targets: tuple[Ref, ...]
+    description: str = ""
+
+
+@dataclass(frozen=True)
 class Plot:
     file: str
     title: str
@@ -85,6 +101,7 @@ class Scenario:
     seed: int
     instances: dict[str, Instance]
     connections: list[Connection]
+    shared: list[SharedParameter]
     record_interval: Fraction
     record: list[Ref]
     summarize: list[Ref]
@@ -175,6 +192,7 @@ def load_scenario(path: str | Path, resolve_component: ComponentResolver | None 
             c.add(label, f"{format_time(value)} s is not a multiple of the base step {format_time(base_step)} s")
 
     connections = _connections(c, data, instances)
+    shared = _shared_parameters(c, data, instances, path.parent)
     record_interval, record = _record(c, data, instances, base_step)
     summarize = [r for i, item in enumerate(_str_list(c, _table(c, data, "record"), "summarize", "record.summarize"))
                  for r in _refs(c, f"record.summarize[{i}]", item, instances)]
@@ -194,7 +212,7 @@ def load_scenario(path: str | Path, resolve_component: ComponentResolver | None 
     return Scenario(
         path=path, name=path.stem, text=text, description=str(sim.get("description", "")),
         start=start, stop=stop, base_step=base_step, algorithm=algorithm, order=order, seed=seed,
-        instances=instances, connections=connections, record_interval=record_interval,
+        instances=instances, connections=connections, shared=shared, record_interval=record_interval,
         record=record, summarize=summarize, stop_conditions=stop_conditions, stop_report=stop_report,
         formats=formats, directory=directory, plots=plots)
 
@@ -475,6 +493,51 @@ def _connections(c: _Collector, data: dict, instances: dict[str, Instance]) -> l
                 continue
             driven[t] = f"{where}"
             result.append(Connection(s, t, sv, tv))
+    return result
+
+
+def _shared_parameters(c: _Collector, data: dict, instances: dict[str, Instance],
+                       base_dir: Path) -> list[SharedParameter]:
+    """``[parameters.<name>] value = ..., bind = ["inst.param", ...]``: one value set into
+    every bound parameter, which the instance's own ``parameters`` table may not set too."""
+    result = []
+    for name, spec in _table(c, data, "parameters").items():
+        where = f"parameters.{name}"
+        if not isinstance(spec, dict):
+            c.add(where, "must be a table: value = ..., bind = [\"instance.parameter\", ...]")
+            continue
+        c.unknown_keys(spec, _SHARED_KEYS, where)
+        if "value" not in spec:
+            c.add(f"{where}.value", "is required")
+            continue
+        binds = _str_list(c, spec, "bind", f"{where}.bind")
+        if not binds:
+            c.add(f"{where}.bind", "needs at least one 'instance.parameter'")
+        targets: list[Ref] = []
+        for i, text in enumerate(binds):
+            label = f"{where}.bind[{i}]"
+            for ref in _refs(c, label, text, instances, causality=("parameter",)):
+                inst = instances[ref.instance]
+                value = spec["value"]
+                var = inst.variables[ref.variable]
+                if isinstance(value, dict):
+                    value, problem = _path_value(value, var, base_dir)
+                else:
+                    problem = None
+                problem = problem or _settable(var, "parameters", ("parameter",)) or _value_problem(var, value)
+                if problem:
+                    c.add(label, problem)
+                    continue
+                if ref.variable in inst.parameters:
+                    c.add(label, f"'{ref}' is bound to shared parameter '{name}' and also set in "
+                          f"instances.{ref.instance}.parameters; set it in one place")
+                    continue
+                if ref in targets or any(ref in s.targets for s in result):
+                    c.add(label, f"'{ref}' is bound twice")
+                    continue
+                inst.parameters[ref.variable] = value
+                targets.append(ref)
+        result.append(SharedParameter(name, spec["value"], tuple(targets), str(spec.get("description", ""))))
     return result
 
 

@@ -27,3 +27,13 @@ def load_analysis(name: str):
     if str(ROOT) not in sys.path:
         sys.path.insert(0, str(ROOT))
     return importlib.import_module(f"analysis.{name}")
+
+
+def edit(text: str, old: str, new: str, count: int = 1) -> str:
+    """``text`` with ``old`` replaced by ``new``, failing loudly unless ``old`` occurs
+    exactly ``count`` times: a scenario variant whose edit silently did not apply would
+    test the original scenario under a false name."""
+    found = text.count(old)
+    if found != count:
+        raise AssertionError(f"edit expected {count} occurrence(s) of {old!r}, found {found}")
+    return text.replace(old, new)

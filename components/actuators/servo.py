@@ -109,11 +109,11 @@ import numpy as np
 from scipy import signal
 
 from .. import filters as _flt
+from ..units import INCH_M
 
 __all__ = [
     "DEFAULT_FILTERS",
     "FILTER_LOCATIONS",
-    "INCH_M",
     "N_LEGS",
     "FilterSpec",
     "ServoParams",
@@ -130,7 +130,6 @@ __all__ = [
 ]
 
 N_LEGS = 6
-INCH_M = 0.0254  # exact, international inch
 FILTER_LOCATIONS = ("reference", "velocity", "acceleration", "none")
 
 

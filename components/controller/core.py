@@ -93,6 +93,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from .. import frames
+from ..actuators.servo import ServoParams
 from ..stewart.geometry import StewartGeometry, load_geometry
 from . import admittance as adm
 from . import calibration as cal
@@ -104,6 +105,7 @@ from .safety import (
     SafetyInputs,
     SafetyLimits,
     check,
+    derive_limits,
     pose_quantities,
 )
 from .trajectory import TrajectoryParams, TrajectorySample, evaluate, ramp_steps
@@ -175,8 +177,9 @@ class ControllerParams:
         Control period h, s.
     trajectory : TrajectoryParams
         Ramp and sine (report C.8-C.10); trajectory mode.
-    safety : SafetyLimits
-        Limits not held in the geometry file.
+    safety : SafetyLimits or None
+        Limits not held in the geometry file (:func:`.safety.derive_limits`); None
+        derives them for the default leg loops on ``geometry`` (Kp 8500).
     round_commands : bool
         Send whole counts (report C.13: the leg host receives integers).
     mode : str
@@ -215,8 +218,8 @@ class ControllerParams:
     period_s: float = 0.01
     # report C.8-C.10; default: no motion (hold the initial pose)
     trajectory: TrajectoryParams = field(default_factory=TrajectoryParams)
-    # report appendix C Safety Checks; derivations in .safety
-    safety: SafetyLimits = field(default_factory=SafetyLimits)
+    # report appendix C Safety Checks; None: derived for the default leg loops (.safety)
+    safety: SafetyLimits | None = None
     # report C.13 / 2.4: the leg host and PD loops work in whole counts
     round_commands: bool = True
     # report 2.3: testPlatform.c's mode selection
@@ -248,6 +251,8 @@ class ControllerParams:
         if not (math.isfinite(h) and h > 0.0):
             raise ValueError(f"period_s must be finite and > 0, got {self.period_s!r}")
         object.__setattr__(self, "period_s", h)
+        if self.safety is None:
+            object.__setattr__(self, "safety", derive_limits(ServoParams.from_geometry(self.geometry)))
         home = np.asarray(self.geometry.home_pose, dtype=float)
         given_pose = self.initial_pose is not None
         pose = home if not given_pose else self.initial_pose

@@ -21,6 +21,7 @@ import math
 
 import numpy as np
 
+from ..actuators.servo import ServoParams
 from ..environment import GRAVITY_M_S2
 from ..fmu_adapter import (POSE_LABELS, POSE_RATE_UNITS, POSE_UNITS, TWIST_DOT_UNITS, TWIST_UNITS, Var,
                            VesAdapter, WRENCH_LABELS, WRENCH_UNITS, vector)
@@ -31,7 +32,7 @@ from ..stewart.kinematics import inverse_kinematics
 from ..stewart.mounting import load_mounting
 from . import admittance, calibration, core, force, legs
 from .gravity import GravityParams
-from .safety import CHECK_ORDER, SafetyCode, SafetyLimits
+from .safety import ACTUATOR_MARGIN_M, CHECK_ORDER, SafetyCode, derive_limits
 from .trajectory import TrajectoryParams
 
 # built-in data is read at import: inside an FMU its folder may be gone later
@@ -40,7 +41,14 @@ _MOUNTING = load_mounting()
 MAX_JOINTS = 7
 
 _HOME_COUNTS = legs.leg_commands(DEFAULT_GEOMETRY, inverse_kinematics(DEFAULT_GEOMETRY, DEFAULT_GEOMETRY.home_pose))
-_LIMITS = SafetyLimits()
+_DEFAULT_SERVO = ServoParams.from_geometry(DEFAULT_GEOMETRY)
+#: The limits in use, published as calculated parameters: (variable, SafetyLimits field, what, unit).
+_EFFECTIVE_LIMITS = (
+    ("leg_speed_limit", "leg_speed_limit_m_s", "Velocity check limit", "m/s"),
+    ("position_error_limit", "position_error_limit_m", "Position error check limit", "m"),
+    ("piston_area", "piston_area_m2", "Flow check piston area", "m2"),
+    ("rated_flow", "rated_flow_m3_s", "Flow check rated flow", "m3/s"),
+)
 _CODES = ", ".join(f"{int(c)} {c.name.lower()}" for c in SafetyCode)
 
 
@@ -94,18 +102,26 @@ class Controller(VesAdapter):
                 "Sine amplitude A_i, report C.10", POSE_UNITS, 0.0, POSE_LABELS),
         *vector("trajectory.sine.frequency", 6, "real", "parameter",
                 "Sine frequency f_i, report C.10", "Hz", 0.0, POSE_LABELS),
+        Var("leg.kp", "real", "parameter",
+            "Kp of the leg PD loops this controller commands (report 2.4); the position-error limit "
+            "derives from it, so it must equal the actuators' kp (bind both to one shared parameter)",
+            "1", _DEFAULT_SERVO.kp),
         Var("safety.leg_speed_limit", "real", "parameter",
-            "Velocity check: largest commanded leg rate (retraction saturation speed)", "m/s",
-            _LIMITS.leg_speed_limit_m_s),
+            "Velocity check: largest commanded leg rate; 0: derived (the retraction saturation speed)",
+            "m/s", 0.0),
         Var("safety.position_error_limit", "real", "parameter",
-            "Position error check: largest |commanded - measured| leg length "
-            "(2 x the D/A saturation error at Kp 8500)", "m", _LIMITS.position_error_limit_m(DEFAULT_GEOMETRY)),
+            "Position error check: largest |commanded - measured| leg length; 0: derived "
+            "(2 x the D/A saturation error at leg.kp)", "m", 0.0),
         Var("safety.actuator_margin", "real", "parameter",
-            "Actuator limits check: stand-off from each leg end stop", "m", _LIMITS.actuator_margin_m),
+            "Actuator limits check: stand-off from each leg end stop", "m", ACTUATOR_MARGIN_M),
         Var("safety.piston_area", "real", "parameter",
-            "Flow check: effective piston area (assumption: 2 in bore)", "m2", _LIMITS.piston_area_m2),
+            "Flow check: effective piston area; 0: derived (assumption: 2 in bore)", "m2", 0.0),
         Var("safety.rated_flow", "real", "parameter",
-            "Flow check: rated valve flow (1.1 x the flow at 40 mA extending)", "m3/s", _LIMITS.rated_flow_m3_s),
+            "Flow check: rated valve flow; 0: derived (1.1 x the flow at the saturated current extending)",
+            "m3/s", 0.0),
+        *[Var(f"safety.effective.{name}", "real", "calculatedParameter",
+              f"{what} in use (given or derived at initialization)", unit, init_depends_on_inputs=False)
+          for name, _, what, unit in _EFFECTIVE_LIMITS],
         *vector("leg.counts", 6, "real", "input",
                 "Measured leg length, Temposonics counts (leg host read-back, report C.13)", "count",
                 _HOME_COUNTS),
@@ -150,6 +166,9 @@ class Controller(VesAdapter):
 
     def initialize(self) -> None:
         self._params = self._build_params(period_s=0.01)
+        limits = self._params.safety
+        for name, field, _, _ in _EFFECTIVE_LIMITS:
+            self.put(f"safety.effective.{name}", getattr(limits, field))
         self._state = core.initial_state(self._params)
         self._written = False
         self._publish(core.initial_outputs(self._params, self._state, self._inputs()))
@@ -163,12 +182,13 @@ class Controller(VesAdapter):
             ramp_duration_s=self.scalar("trajectory.ramp.duration"),
             sine_amplitude=self.vec("trajectory.sine.amplitude", 6),
             sine_frequency_hz=self.vec("trajectory.sine.frequency", 6))
-        safety = SafetyLimits(
-            leg_speed_limit_m_s=self.scalar("safety.leg_speed_limit"),
-            position_error_override_m=self.scalar("safety.position_error_limit"),
-            actuator_margin_m=self.scalar("safety.actuator_margin"),
-            piston_area_m2=self.scalar("safety.piston_area"),
-            rated_flow_m3_s=self.scalar("safety.rated_flow"))
+        given = lambda name: self.scalar(name) or None  # noqa: E731 (0: derive)
+        safety = derive_limits(
+            ServoParams.from_geometry(geometry, kp=self.scalar("leg.kp")),
+            leg_speed_limit_m_s=given("safety.leg_speed_limit"),
+            position_error_limit_m=given("safety.position_error_limit"),
+            piston_area_m2=given("safety.piston_area"), rated_flow_m3_s=given("safety.rated_flow"),
+            actuator_margin_m=self.scalar("safety.actuator_margin"))
         mounting_file = self.string("mounting.file")
         mounting = load_mounting(mounting_file) if mounting_file else _MOUNTING
         sensor_file = self.string("sensor.file")

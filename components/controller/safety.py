@@ -11,7 +11,7 @@ codes at the end):
  1  VELOCITY         successive commanded leg lengths differ by more than
                      ``leg_speed_limit_m_s * h``
  2  POSITION_ERROR   command active during the step minus the measured leg
-                     length exceeds ``position_error_limit_m(geom)``
+                     length exceeds ``position_error_limit_m``
  3  COLLIDE          the axes of two adjacent legs come closer than the leg
                      diameter (geometry file)
  4  MOTION_LIMITS    a commanded pose coordinate leaves home +- 0.305 m /
@@ -96,7 +96,8 @@ from enum import IntEnum
 
 import numpy as np
 
-from ..stewart.geometry import INCH_M
+from ..actuators.servo import ServoParams
+from ..units import INCH_M
 from ..stewart.kinematics import (
     KinematicsError,
     adjacent_leg_distances,
@@ -113,13 +114,9 @@ __all__ = [
     "PoseQuantities",
     "pose_quantities",
     "check",
+    "derive_limits",
     "saturation_error_counts",
-    "DA_MAX_WORD",
-    "DA_INPUT_SCALE",
-    "SATURATION_CURRENT_A",
-    "EXTEND_SATURATION_SPEED_M_S",
-    "RETRACT_SATURATION_SPEED_M_S",
-    "REPORT_KP",
+    "saturation_speeds_m_s",
 ]
 
 
@@ -151,134 +148,90 @@ CHECK_ORDER: tuple[SafetyCode, ...] = (
     SafetyCode.FLOW_LIMITS,
 )
 
-# --- Hardware numbers the limits derive from (report 2.4, eq (2.7a)) -------------
-#: Largest D/A word magnitude: one sign bit and fifteen bits (report 2.4).
-DA_MAX_WORD = 32767
-#: The PD output U is divided by 256 before the D/A (report eq (2.7a); DESIGN 7:
-#: apply the 256 once).
-DA_INPUT_SCALE = 256
-#: D/A full scale 10 V (report eq (2.7a)) x servo amplifier 4 mA/V (report 2.4).
-SATURATION_CURRENT_A = 10.0 * 4e-3
-#: Valve/actuator gain, m/s per A: 1.18 in/s/mA extending (report 2.4, eq (2.17)).
-_VALVE_GAIN_EXTEND = 1.18 * INCH_M / 1e-3
-#: 0.77 in/s/mA retracting (report 2.4, eq (2.17)).
-_VALVE_GAIN_RETRACT = 0.77 * INCH_M / 1e-3
-#: Saturated leg speed extending, 1.199 m/s.
-EXTEND_SATURATION_SPEED_M_S = _VALVE_GAIN_EXTEND * SATURATION_CURRENT_A
-#: Saturated leg speed retracting, 0.782 m/s.
-RETRACT_SATURATION_SPEED_M_S = _VALVE_GAIN_RETRACT * SATURATION_CURRENT_A
-#: Proportional gain the report runs (report 4.2.1; DESIGN 7).
-REPORT_KP = 8500.0
-
-# assumption: 2.0 in bore (the report gives no actuator dimensions).
-_PISTON_AREA_M2 = math.pi / 4.0 * (2.0 * INCH_M) ** 2
-# assumption: valve rated flow = flow at rated current extending x 1.1 (see module doc).
-_RATED_FLOW_M3_S = 1.1 * _PISTON_AREA_M2 * EXTEND_SATURATION_SPEED_M_S
+#: The position-error check trips beyond this multiple of the D/A saturation error
+#: (assumption: 2 x, 137.9 mm at Kp 8500; module doc).
+POSITION_ERROR_MULTIPLE = 2.0
+#: assumption: 2.0 in bore (the report gives no actuator dimensions).
+PISTON_BORE_M = 2.0 * INCH_M
+#: assumption: the valve's rated flow is 1.1 x the flow at saturated current extending.
+FLOW_MARGIN = 1.1
+#: assumption: 10 mm stand-off from the end stops (module doc).
+ACTUATOR_MARGIN_M = 0.010
 
 
-def saturation_error_counts(kp: float) -> float:
+def saturation_error_counts(servo: ServoParams) -> float:
     """PD error at which the D/A saturates, counts: 32767 * 256 / Kp (report 2.4).
 
     Parameters
     ----------
-    kp : float
-        Proportional gain of the leg PD loop (report 2.4), D/A input units per count.
+    servo : ServoParams
+        The leg loops the controller commands (their Kp, D/A word and prescale).
 
     Returns
     -------
     float
         986.9 counts at Kp = 8500.
     """
-    if not (math.isfinite(kp) and kp > 0.0):
-        raise ValueError(f"Kp must be finite and > 0, got {kp!r}")
-    return DA_MAX_WORD * DA_INPUT_SCALE / kp
+    return servo.da_max_word * servo.da_prescale / servo.kp
+
+
+def saturation_speeds_m_s(servo: ServoParams) -> tuple[float, float]:
+    """Leg speed at the saturated servo current, (extending, retracting), m/s.
+
+    The D/A's largest word times its volts per digit times the servo amplifier gives
+    the saturated current (40 mA, report 2.4); the valve gains turn it into a speed
+    (1.199 m/s extending, 0.782 m/s retracting).
+    """
+    i_mA = servo.max_current_mA
+    return servo.valve_gain_extend_m_s_per_mA * i_mA, servo.valve_gain_retract_m_s_per_mA * i_mA
 
 
 @dataclass(frozen=True)
 class SafetyLimits:
     """Limits of the safety checks not held in the geometry file (SI units).
 
-    The motion, joint and collision limits and the actuator end stops are read
-    from the :class:`~..stewart.geometry.StewartGeometry`; this class holds the
-    rest. Derivations in the module docstring.
+    The motion, joint and collision limits and the actuator end stops are read from
+    the :class:`~..stewart.geometry.StewartGeometry`; this class holds the rest. Build
+    it with :func:`derive_limits` from the leg loops' parameters, so that every limit
+    follows the hardware numbers in one place (derivations in the module docstring).
 
     Attributes
     ----------
     leg_speed_limit_m_s : float
         Largest commanded leg rate, m/s (VELOCITY).
-    pd_kp : float
-        Kp of the leg PD loops the position-error limit is derived for; must match
-        the actuators' Kp.
-    position_error_multiple : float
-        POSITION_ERROR trips beyond this multiple of the D/A saturation error.
-    position_error_override_m : float or None
-        If set, the position-error limit in m, replacing the derived one.
-    actuator_margin_m : float
-        Stand-off from each end stop, m (ACTUATOR_LIMITS).
+    position_error_limit_m : float
+        Largest |commanded - measured| leg length, m (POSITION_ERROR).
     piston_area_m2 : float
         Effective piston area A_e, m^2 (FLOW_LIMITS; report eq (2.15)).
     rated_flow_m3_s : float
         Valve's rated flow, m^3/s (FLOW_LIMITS).
+    actuator_margin_m : float
+        Stand-off from each end stop, m (ACTUATOR_LIMITS).
     motion_tolerance_m, motion_tolerance_rad : float
         Floating-point allowance of the workspace check.
     """
 
-    # assumption: retraction saturation speed, 0.782 m/s (report 2.4; module doc).
-    leg_speed_limit_m_s: float = RETRACT_SATURATION_SPEED_M_S
-    # report 4.2.1 / DESIGN 7: the report runs Kp = 8500.
-    pd_kp: float = REPORT_KP
-    # assumption: 2 x the D/A saturation error (137.9 mm at Kp 8500; module doc).
-    position_error_multiple: float = 2.0
-    # None: derive from pd_kp and the transducer scale.
-    position_error_override_m: float | None = None
-    # assumption: 10 mm stand-off from the end stops (module doc).
-    actuator_margin_m: float = 0.010
-    # assumption: 2.0 in bore, 2.027e-3 m^2.
-    piston_area_m2: float = _PISTON_AREA_M2
-    # assumption: 1.1 x flow at rated 40 mA extending, 2.67e-3 m^3/s (module doc).
-    rated_flow_m3_s: float = _RATED_FLOW_M3_S
+    leg_speed_limit_m_s: float
+    position_error_limit_m: float
+    piston_area_m2: float
+    rated_flow_m3_s: float
+    actuator_margin_m: float = ACTUATOR_MARGIN_M
     # floating-point allowance: home + 0.305 m must pass (module doc).
     motion_tolerance_m: float = 1e-9
     # floating-point allowance, as above.
     motion_tolerance_rad: float = 1e-9
 
     def __post_init__(self):
-        positive = (
-            "leg_speed_limit_m_s",
-            "pd_kp",
-            "position_error_multiple",
-            "piston_area_m2",
-            "rated_flow_m3_s",
-        )
+        positive = ("leg_speed_limit_m_s", "position_error_limit_m", "piston_area_m2", "rated_flow_m3_s")
         bad = [n for n in positive if not (math.isfinite(getattr(self, n)) and getattr(self, n) > 0)]
         nonneg = ("actuator_margin_m", "motion_tolerance_m", "motion_tolerance_rad")
         bad += [n for n in nonneg if not (math.isfinite(getattr(self, n)) and getattr(self, n) >= 0)]
-        ov = self.position_error_override_m
-        if ov is not None and not (math.isfinite(ov) and ov > 0):
-            bad.append("position_error_override_m")
         if bad:
             raise ValueError(
                 "SafetyLimits: "
                 + ", ".join(f"{n} = {getattr(self, n)!r}" for n in bad)
                 + " must be finite and positive (margins and tolerances >= 0)"
             )
-
-    def position_error_limit_m(self, geom) -> float:
-        """Position-error limit, m: multiple x 32767*256/Kp counts x LegScale.
-
-        Parameters
-        ----------
-        geom : StewartGeometry
-            Supplies the transducer scale (report eq (2.7b), C.13).
-
-        Returns
-        -------
-        float
-            0.1379 m with the defaults.
-        """
-        if self.position_error_override_m is not None:
-            return float(self.position_error_override_m)
-        return self.position_error_multiple * saturation_error_counts(self.pd_kp) * geom.leg_scale_m
 
     def actuator_range_m(self, geom) -> tuple[float, float]:
         """Allowed commanded leg range, m: [leg_min + margin, leg_max - margin]."""
@@ -288,6 +241,40 @@ class SafetyLimits:
     def flow_speed_limit_m_s(self) -> float:
         """Measured leg speed at which FLOW_LIMITS trips, m/s: rated flow / piston area."""
         return self.rated_flow_m3_s / self.piston_area_m2
+
+
+def derive_limits(servo: ServoParams, *, leg_speed_limit_m_s: float | None = None,
+                  position_error_limit_m: float | None = None, piston_area_m2: float | None = None,
+                  rated_flow_m3_s: float | None = None,
+                  actuator_margin_m: float = ACTUATOR_MARGIN_M) -> SafetyLimits:
+    """The safety limits for the leg loops ``servo`` (one place for every derivation).
+
+    Parameters
+    ----------
+    servo : ServoParams
+        The leg loops the controller commands: Kp, D/A, servo amplifier, valve gains
+        and the transducer scale (:mod:`..actuators.servo`).
+    leg_speed_limit_m_s, position_error_limit_m, piston_area_m2, rated_flow_m3_s : float, optional
+        Overrides; None derives the limit (module docstring): the retraction
+        saturation speed; 2 x the D/A saturation error at ``servo.kp``; a 2 in bore;
+        1.1 x the flow at the extending saturation speed.
+    actuator_margin_m : float
+        Stand-off from each end stop, m.
+
+    Returns
+    -------
+    SafetyLimits
+        0.782 m/s, 0.1379 m, 2.03e-3 m^2 and 2.67e-3 m^3/s with the defaults at Kp 8500.
+    """
+    extend, retract = saturation_speeds_m_s(servo)
+    area = math.pi / 4.0 * PISTON_BORE_M**2 if piston_area_m2 is None else piston_area_m2
+    return SafetyLimits(
+        leg_speed_limit_m_s=retract if leg_speed_limit_m_s is None else leg_speed_limit_m_s,
+        position_error_limit_m=(POSITION_ERROR_MULTIPLE * saturation_error_counts(servo) / servo.counts_per_m
+                                if position_error_limit_m is None else position_error_limit_m),
+        piston_area_m2=area,
+        rated_flow_m3_s=FLOW_MARGIN * area * extend if rated_flow_m3_s is None else rated_flow_m3_s,
+        actuator_margin_m=actuator_margin_m)
 
 
 @dataclass(frozen=True)
@@ -502,7 +489,7 @@ def check(
         and inputs.active_command_lengths_m is not None
     ):
         err = np.asarray(inputs.active_command_lengths_m, dtype=float) - np.asarray(meas, dtype=float)
-        lim = limits.position_error_limit_m(geom)
+        lim = limits.position_error_limit_m
         bad = _beyond(err, lim)
         if np.any(bad):
             found[SafetyCode.POSITION_ERROR] = (

@@ -43,20 +43,18 @@ from pathlib import Path
 
 import numpy as np
 
+from ..units import INCH_M
+
 __all__ = [
     "StewartGeometry",
     "GeometryError",
     "load_geometry",
     "joints_from_design",
     "DEFAULT_GEOMETRY_FILE",
-    "INCH_M",
 ]
 
 DEFAULT_GEOMETRY_FILE: Path = Path(__file__).with_name("geometry.toml")
 
-#: One inch in metres (exact, by definition); the report states the transducer gain
-#: per inch (report eq (2.7b)).
-INCH_M = 0.0254
 
 
 class GeometryError(ValueError):

@@ -15,7 +15,7 @@ from components.controller.core import (
     initial_state,
     step,
 )
-from components.controller.safety import SafetyCode, SafetyLimits
+from components.controller.safety import SafetyCode
 from components.controller.trajectory import TrajectoryParams, evaluate
 from components.stewart.geometry import load_geometry
 from components.stewart.kinematics import inverse_kinematics
@@ -189,7 +189,7 @@ def test_position_error_boundary_in_whole_counts():
     # Limit 2 * 32767 * 256 / 8500 = 1973.73 counts (safety module doc). Leg 3
     # measured a constant offset below the command from t = 0: 1973 counts
     # passes for the whole run, 1974 trips at the first step.
-    limit_counts = SafetyLimits().position_error_limit_m(GEOM) / GEOM.leg_scale_m
+    limit_counts = ControllerParams().safety.position_error_limit_m / GEOM.leg_scale_m
     assert 1973 < limit_counts < 1974
     p = ControllerParams(trajectory=Z_SINE)
     for offset, trips in ((1973, False), (1974, True)):

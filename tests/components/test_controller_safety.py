@@ -12,14 +12,18 @@ from components.controller.safety import (
     CHECK_ORDER,
     SafetyCode,
     SafetyInputs,
-    SafetyLimits,
     check,
+    derive_limits,
     pose_quantities,
 )
+from components.actuators.servo import ServoParams
 from components.stewart.geometry import load_geometry
 
 GEOM = load_geometry()
-LIM = SafetyLimits()
+SERVO = ServoParams.from_geometry(GEOM)
+LIM = derive_limits(SERVO)
+#: The D/A's largest word gives 32767/32768 of its 10 V full scale (report 2.4).
+FULL_WORD = 32767 / 32768
 H = 0.01  # report 2.3: 100 Hz
 # Relative step across each boundary: far above the 2e-16 rounding of the
 # compared numbers, far below any limit.
@@ -68,14 +72,14 @@ def test_codes_numbering_is_the_documented_one():
 
 def test_derived_limits_match_the_hand_derivation():
     # report 2.4: 40 mA x 1.18 / 0.77 in/s/mA, 0.0254 m/in.
-    assert LIM.leg_speed_limit_m_s == pytest.approx(0.77 * 40 * 0.0254, rel=1e-12)
+    assert LIM.leg_speed_limit_m_s == pytest.approx(0.77 * 40 * FULL_WORD * 0.0254, rel=1e-12)
     # 2 x 32767 * 256 / 8500 counts at 363.6 counts/in.
-    assert LIM.position_error_limit_m(GEOM) == pytest.approx(
+    assert LIM.position_error_limit_m == pytest.approx(
         2 * 32767 * 256 / 8500 / 363.6 * 0.0254, rel=1e-12
     )
-    assert LIM.position_error_limit_m(GEOM) == pytest.approx(0.13788, abs=1e-5)
+    assert LIM.position_error_limit_m == pytest.approx(0.13788, abs=1e-5)
     # Flow trips above 1.1 x the extension saturation speed.
-    assert LIM.flow_speed_limit_m_s == pytest.approx(1.1 * 1.18 * 40 * 0.0254, rel=1e-12)
+    assert LIM.flow_speed_limit_m_s == pytest.approx(1.1 * 1.18 * 40 * FULL_WORD * 0.0254, rel=1e-12)
     assert LIM.piston_area_m2 == pytest.approx(math.pi * 0.0254**2, rel=1e-12)
 
 
@@ -94,7 +98,7 @@ def test_velocity_boundary(sign):
 
 @pytest.mark.parametrize("sign", [1.0, -1.0])
 def test_position_error_boundary(sign):
-    lim = LIM.position_error_limit_m(GEOM)
+    lim = LIM.position_error_limit_m
     L = pose_quantities(GEOM, GEOM.home_pose).leg_lengths_m
     inside = _leg(L[0] + sign * lim * (1 - EPS), 0)
     outside = _leg(L[0] + sign * lim * (1 + EPS), 0)
@@ -270,7 +274,13 @@ def test_only_restricts_the_checks():
 
 def test_bad_limits_are_refused():
     with pytest.raises(ValueError, match="leg_speed_limit_m_s"):
-        SafetyLimits(leg_speed_limit_m_s=0.0)
+        replace(LIM, leg_speed_limit_m_s=0.0)
     with pytest.raises(ValueError, match="actuator_margin_m"):
-        SafetyLimits(actuator_margin_m=-0.01)
-    assert SafetyLimits(position_error_override_m=0.05).position_error_limit_m(GEOM) == 0.05
+        derive_limits(SERVO, actuator_margin_m=-0.01)
+    assert derive_limits(SERVO, position_error_limit_m=0.05).position_error_limit_m == 0.05
+
+
+def test_the_position_error_limit_scales_with_the_legs_gain():
+    half = derive_limits(ServoParams.from_geometry(GEOM, kp=4250.0))
+    assert half.position_error_limit_m == pytest.approx(2 * LIM.position_error_limit_m, rel=1e-12)
+    assert half.leg_speed_limit_m_s == LIM.leg_speed_limit_m_s

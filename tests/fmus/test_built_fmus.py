@@ -83,13 +83,13 @@ def test_docs_variable_tables_match_the_built_fmus():
 
 def test_a_malformed_geometry_file_is_refused_with_file_and_field(write_scenario, tmp_path):
     import master
-    from conftest import ROOT
+    from conftest import ROOT, edit
     from master.errors import SimulationError
     good = (ROOT / "components" / "stewart" / "geometry.toml").read_text()
     bad = tmp_path / "bad_geometry.toml"
     bad.write_text(good.replace("leg_max_m = 1.49", "leg_max_m = 0.9"))
-    text = (ROOT / "scenarios" / "trajectory_z_sine.toml").read_text().replace(
-        "kp = 8500.0", f'kp = 8500.0\n"geometry.file" = "{bad}"')
+    text = edit((ROOT / "scenarios" / "trajectory_z_sine.toml").read_text(),
+                "kd = 0.0", f'kd = 0.0\n"geometry.file" = "{bad}"')
     with pytest.raises(SimulationError) as info:
         master.simulate(write_scenario(text))
     message = str(info.value)

@@ -26,7 +26,7 @@ import numpy as np
 import pytest
 
 from components import filters as flt
-from components.actuators.servo import INCH_M
+from components.units import INCH_M
 from components.stewart.kinematics import inverse_jacobian, newton_raphson_jacobian
 from master import build, native
 

@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import pytest
 
+from conftest import edit
+
 from master import regression
 from master.cli import main
 from master.compare import compare, load_tolerances, read_results
@@ -28,7 +30,7 @@ def test_scenario_matches_its_golden(scenario):
 def test_a_changed_parameter_fails_naming_scenario_variable_time_and_deviation(tmp_path):
     original = regression.SCENARIO_DIR / "trajectory_z_sine.toml"
     changed = tmp_path / "trajectory_z_sine.toml"
-    changed.write_text(original.read_text().replace("kp = 8500.0", "kp = 8000.0"))
+    changed.write_text(edit(original.read_text(), "value = 8500.0", "value = 8000.0"))
     run = regression.run_scenario(changed)
     deviations, message = regression.check(original, run=run)
     assert message is not None
@@ -43,7 +45,7 @@ def test_a_changed_parameter_fails_naming_scenario_variable_time_and_deviation(t
 def test_compare_cli_reports_failures_and_plots_them(tmp_path, capsys):
     original = regression.SCENARIO_DIR / "trajectory_z_sine.toml"
     changed = tmp_path / "changed.toml"
-    changed.write_text(original.read_text().replace("kp = 8500.0", "kp = 8000.0"))
+    changed.write_text(edit(original.read_text(), "value = 8500.0", "value = 8000.0"))
     assert main(["run", str(changed), "--out", str(tmp_path / "run"), "-q", "--no-plots"]) == 0
     golden = regression.golden_path(original)
     code = main(["compare", str(tmp_path / "run"), str(golden), "--plot", str(tmp_path / "plots")])
