@@ -442,6 +442,12 @@ def profile(name: str, path: Path, top: int = 30) -> list[str]:
     for (file, line, func), (cc, nc, tt, ct, callers) in rows:
         where = f"{Path(file).name}:{line}" if line else file
         out.append(f"{1e6 * tt / ticks:8.2f}  {100 * tt / total:5.1f}%  {nc / ticks:10.2f}  {func}  ({where})")
+    by_file: dict[str, float] = {}
+    for (file, line, func), (cc, nc, tt, ct, callers) in stats.stats.items():
+        key = Path(file).name if line else "built-ins (ctypes calls, isinstance, gcd, ...)"
+        by_file[key] = by_file.get(key, 0.0) + tt
+    out += ["", "own time by file:"] + [f"{1e6 * tt / ticks:8.2f}  {100 * tt / total:5.1f}%  {f}" for f, tt in
+                                        sorted(by_file.items(), key=lambda kv: kv[1], reverse=True)[:12]]
     buf = io.StringIO()
     pstats.Stats(prof, stream=buf).sort_stats("cumulative").print_stats(15)
     return out + ["", "by cumulative time:", buf.getvalue()]
