@@ -284,6 +284,20 @@ def _lengths(rd: Reader, geo: dict) -> dict:
             "wrist_yaw_roll": yaw_roll, "end_effector": d[3] - yaw_roll, "shoulder_base": 0.0}
 
 
+def _tuning(rd: Reader, t: dict, configurations: dict) -> dict:
+    """The tuning's configuration and target pair [Hz] (used by analysis/srms_fe.py)."""
+    rd.unknown_keys(t, {"configuration", "target_hz"}, "tuning")
+    if not t:
+        return {}
+    name = rd.string(t, "configuration", "tuning.configuration")
+    target = rd.array(t, "target_hz", "tuning.target_hz", (2,), positive=True)
+    if name is not None and configurations and name not in configurations:
+        rd.problem("tuning.configuration", f"unknown configuration {name!r}")
+    if target is not None and not target[0] < target[1]:
+        rd.problem("tuning.target_hz", f"must be two ascending frequencies, got {target.tolist()}")
+    return {"configuration": name, "target_hz": _frozen(target) if target is not None else None}
+
+
 def load_arm(path=None) -> ArmParams:
     """Read and validate an SRMS arm file.
 
@@ -380,7 +394,8 @@ def _load(path: Path) -> ArmParams:
     if zeta is not None and zeta >= 1.0:
         rd.problem("modal.damping_ratio", f"must be in [0, 1), got {zeta}")
     n_el = rd.integer(mt, "elements_per_boom", "modal.elements_per_boom", minimum=1)
-    tuning = rd.table(data, "tuning", "tuning", required=False) or {}
+    tuning = _tuning(rd, rd.table(data, "tuning", "tuning", required=False) or {},
+                     configurations)
     rd.finish()
     return ArmParams(
         source=str(path), sha256=hashlib.sha256(path.read_bytes()).hexdigest(),

@@ -327,8 +327,10 @@ def solve_modes(model: FEModel, n_modes: int | None = None) -> Modes:
     # round-off of the small n x n problem (report eq (3.9)).
     w2, c = scipy.linalg.eigh(v.T @ model.K @ v, v.T @ model.M @ v)
     phi = v @ c
-    if w2[0] <= 0.0:
-        raise ValueError(f"non-positive eigenvalue {w2[0]:.3g}: the model is a mechanism")
+    # A mechanism's zero eigenvalue comes out as round-off of order eps |K| / |M|.
+    if w2[0] <= 1e-12 * np.abs(model.K).max() / np.abs(model.M).max():
+        raise ValueError(f"eigenvalue {w2[0]:.3g} (rad/s)^2 is zero to round-off: the model "
+                         "is a mechanism (a joint spring of zero stiffness?)")
     ee = model.ee_transform @ phi
     sign = np.sign(ee[np.argmax(np.abs(ee), axis=0), np.arange(n)])
     sign[sign == 0] = 1.0
