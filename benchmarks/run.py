@@ -1,6 +1,7 @@
 """The project's benchmarks: every one through this master and through libcosim, one table.
 
     python benchmarks/run.py [--repeat N] [--only NAME ...] [--no-libcosim] [--profile NAME]
+                             [--blas-threads N]
 
 Benchmarks (``--only`` takes these names):
 
@@ -21,7 +22,10 @@ measured in the same invocation, repetitions interleaved with ours. See
 benchmarks/README.md for how to read the table. ``--profile NAME`` runs one repetition of
 a benchmark under cProfile and prints the top functions, in microseconds per base tick.
 
-Machines are shared and noisy: compare medians of one invocation only.
+Machines are shared and noisy: compare medians of one invocation only. numpy's OpenBLAS
+starts one thread per CPU unless told otherwise; the Python FMUs' small matrix products
+then hand work to threads that spin, which on a loaded 2-CPU machine made the sensor FMU
+8-12 times slower (2026-12). The header says what was set; ``--blas-threads 1`` pins it.
 """
 from __future__ import annotations
 
@@ -269,9 +273,15 @@ def machine() -> list[str]:
                                 capture_output=True, text=True, timeout=10).stdout.strip() or "?"
     except (OSError, subprocess.SubprocessError):
         commit = "?"
+    threads = ", ".join(f"{k}={os.environ[k]}" for k in BLAS_THREAD_VARS if k in os.environ)
     return [f"machine: {platform.platform()}; CPU {cpu}; {os.cpu_count()} CPUs",
             f"python {platform.python_version()}, numpy {v('numpy')}, fmpy {v('fmpy')}, "
-            f"libcosimpy {v('libcosimpy')}; tree {commit}"]
+            f"libcosimpy {v('libcosimpy')}; tree {commit}",
+            f"BLAS threads: {threads or f'not set (OpenBLAS starts one thread per CPU; see --blas-threads)'}"]
+
+
+#: Environment variables that fix the thread pools of numpy's BLAS (read when numpy loads).
+BLAS_THREAD_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
 
 # -- measuring -------------------------------------------------------------------------------
@@ -461,9 +471,17 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-libcosim", action="store_true", help="skip the libcosim runs")
     ap.add_argument("--profile", choices=list(BENCHMARKS), metavar="NAME",
                     help="instead of the table: one run of NAME under cProfile, top costs per base tick")
+    ap.add_argument("--blas-threads", type=int, metavar="N",
+                    help="set OPENBLAS_NUM_THREADS, OMP_NUM_THREADS and MKL_NUM_THREADS to N for this "
+                         "process and libcosim's (default: the environment as it is)")
     args = ap.parse_args(argv)
     if args.repeat < 1:
         ap.error("--repeat must be at least 1")
+    if args.blas_threads is not None:
+        if "numpy" in sys.modules:
+            ap.error("--blas-threads: numpy is already loaded")   # the pools are sized when it loads
+        for k in BLAS_THREAD_VARS:
+            os.environ[k] = str(args.blas_threads)
 
     def log(msg: str) -> None:
         print(msg, file=sys.stderr, flush=True)
