@@ -74,7 +74,8 @@ def main() -> int:
     ap.add_argument("--ticks", type=int, default=2900)
     args = ap.parse_args()
 
-    from master import build, native
+    from ves_cosim import builders as build
+    from ves_cosim.builders import native
     py = build.ensure_built("actuators")
     c = native.build_native_actuators()
     print(f"machine: {platform.platform()}, {platform.processor() or platform.machine()}, "

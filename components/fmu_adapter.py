@@ -79,7 +79,7 @@ _KEPT: list = []
 
 
 def keep_alive(namespace: dict) -> None:
-    """Hold one more reference to an FMU entry module's namespace (see master/build.py)."""
+    """Hold one more reference to an FMU entry module's namespace (see ves_cosim/builders/pythonfmu.py)."""
     _KEPT.append(namespace)
 
 

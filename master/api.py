@@ -15,10 +15,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .build import ensure_built
 from .errors import SimulationError, StopConditionMet
 from .execution import Execution, RunOutcome
 from .results import manifest, write_csv, write_manifest, write_mat, write_plots
+from .resolver import ComponentResolver, default_resolver
 from .scenario import Scenario, load_scenario
 
 
@@ -31,15 +31,18 @@ class RunResult:
     files: list[str]
 
 
-def load(path: str | Path, fmu_dir: Path | None = None) -> Scenario:
-    """Load and validate a scenario, building any built-in component FMU that is missing
-    or out of date (raises ``ScenarioError`` listing every problem). A ``.ssp`` file is
-    read as an SSP 1.0 archive (``master.ssp.load_ssp``)."""
-    resolve = lambda component, fmi: ensure_built(component, fmi, fmu_dir)  # noqa: E731
+def load(path: str | Path, components: ComponentResolver | None = None) -> Scenario:
+    """Load and validate a scenario (raises ``ScenarioError`` listing every problem).
+
+    Built-in components are resolved by ``components`` or, without one, by the resolver
+    an installed application registers (:mod:`master.resolver`), which may build their
+    FMUs first. A ``.ssp`` file is read as an SSP 1.0 archive (``master.ssp.load_ssp``)."""
+    if components is None:
+        components = default_resolver()
     if Path(path).suffix.lower() == ".ssp":
         from .ssp import load_ssp
-        return load_ssp(path, resolve)
-    return load_scenario(path, resolve)
+        return load_ssp(path, components)
+    return load_scenario(path, components)
 
 
 def _execute(scenario: Scenario, progress: bool) -> tuple[np.ndarray, RunOutcome]:

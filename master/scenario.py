@@ -12,16 +12,12 @@ import tomllib
 from dataclasses import dataclass, field
 from fractions import Fraction
 from pathlib import Path
-from typing import Callable
-
 from .conditions import Condition, parse_condition
 from .errors import Problem, ScenarioError
 from .fmi import FmuFile, Variable
 from .names import Ref, expand, split_instance, suggest
+from .resolver import ComponentResolver, domain_problems
 from .timebase import MAX_TICKS_PER_STEP, format_time, fraction_gcd, parse_time, ticks
-
-#: Resolves a built-in component name (and FMI version) to an FMU path, building it if needed.
-ComponentResolver = Callable[[str, str], Path]
 
 _TOP_KEYS = {"simulation", "parameters", "instances", "connections", "record", "output", "plots"}
 _SHARED_KEYS = {"value", "bind", "description"}
@@ -141,8 +137,11 @@ class _Collector:
                          "unknown key" + suggest(k, allowed) + f"; allowed: {', '.join(sorted(allowed))}")
 
 
-def load_scenario(path: str | Path, resolve_component: ComponentResolver | None = None) -> Scenario:
-    """Read and validate a scenario; raise ``ScenarioError`` listing every problem."""
+def load_scenario(path: str | Path, components: ComponentResolver | None = None) -> Scenario:
+    """Read and validate a scenario; raise ``ScenarioError`` listing every problem.
+
+    ``components`` resolves built-in component names to FMUs (:mod:`.resolver`); its
+    ``check`` (if any) sees the scenario once the master's own checks pass."""
     path = Path(path)
     source = str(path)
     if not path.is_file():
@@ -169,7 +168,7 @@ def load_scenario(path: str | Path, resolve_component: ComponentResolver | None 
         c.add("simulation.seed", f"must be a non-negative integer, got {seed!r}")
         seed = 0
 
-    instances = _instances(c, data, path.parent, resolve_component)
+    instances = _instances(c, data, path.parent, components)
     c.broken_instances = _declared_instances(data) - set(instances)
     base_step = _base_step(c, sim, instances)
 
@@ -209,12 +208,16 @@ def load_scenario(path: str | Path, resolve_component: ComponentResolver | None 
     for ref in [r for p in plots for r in p.signals + (p.difference or ())] + stop_report + summarize:
         if ref not in record:
             record.append(ref)
-    return Scenario(
+    scenario = Scenario(
         path=path, name=path.stem, text=text, description=str(sim.get("description", "")),
         start=start, stop=stop, base_step=base_step, algorithm=algorithm, order=order, seed=seed,
         instances=instances, connections=connections, shared=shared, record_interval=record_interval,
         record=record, summarize=summarize, stop_conditions=stop_conditions, stop_report=stop_report,
         formats=formats, directory=directory, plots=plots)
+    problems = domain_problems(components, scenario)
+    if problems:
+        raise ScenarioError(problems)
+    return scenario
 
 
 # -- pieces -------------------------------------------------------------------------------
@@ -260,7 +263,7 @@ def _declared_instances(data: dict) -> set[str]:
 
 
 def _instances(c: _Collector, data: dict, base_dir: Path,
-               resolve: ComponentResolver | None) -> dict[str, Instance]:
+               resolver: ComponentResolver | None) -> dict[str, Instance]:
     table = _table(c, data, "instances")
     if not table:
         c.add("instances", "a scenario needs at least one instance")
@@ -285,10 +288,12 @@ def _instances(c: _Collector, data: dict, base_dir: Path,
             continue
         try:
             if has_component:
-                if resolve is None:
-                    c.add(f"{where}.component", "built-in components are not available here")
+                if resolver is None:
+                    c.add(f"{where}.component", f"instance '{name}' names the built-in component "
+                          f"{spec['component']!r}, but no component resolver is registered (install the "
+                          "application that provides it, or give fmu = \"path/to/the.fmu\")")
                     continue
-                path = resolve(spec["component"], fmi)
+                path = resolver.resolve(spec["component"], fmi)
                 fmu = FmuFile(path, source=c.source, key=f"{where}.component")
             else:
                 if "fmi" in spec:

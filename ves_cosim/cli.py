@@ -1,5 +1,8 @@
 """``ves-cosim``: build FMUs, validate and run scenarios.
 
+The application's front end: it passes the built-in components (:mod:`.components`) to
+the master and adds the commands that need them (build, describe, regress).
+
 Exit codes (``master.errors.ExitCode``): 0 success, 2 malformed scenario or FMU (nothing
 ran), 3 an FMU failed during the run (results up to the failure are written), 4 a stop
 condition ended the run (results written), 5 results outside their tolerance (compare,
@@ -12,12 +15,18 @@ import logging
 import sys
 from pathlib import Path
 
-from .errors import ExitCode, InitializationError, ScenarioError, SimulationError, StopConditionMet, VesError
+from master import api
+from master.errors import ExitCode, InitializationError, ScenarioError, SimulationError, StopConditionMet, VesError
+
+from .components import BuiltinComponents
+
+
+def _load(args):
+    return api.load(args.scenario, components=BuiltinComponents(args.fmu_dir))
 
 
 def _cmd_run(args) -> int:
-    from . import api
-    scenario = api.load(args.scenario, fmu_dir=args.fmu_dir)
+    scenario = _load(args)
     out = Path(args.out) if args.out else api.default_out_dir(scenario)
     progress = not args.quiet and sys.stderr.isatty()
     try:
@@ -29,7 +38,7 @@ def _cmd_run(args) -> int:
         return int(exc.exit_code)
     stats = result.outcome.stats
     if scenario.summarize and not args.quiet:
-        from .results import summary, summary_table
+        from master.results import summary, summary_table
         names = [str(r) for r in scenario.summarize]
         units = {str(r): scenario.variable(r).unit or "" for r in scenario.summarize}
         print(summary_table(summary(result.results, names), units))
@@ -42,40 +51,40 @@ def _cmd_run(args) -> int:
 
 
 def _cmd_validate(args) -> int:
-    from . import api
-    sc = api.load(args.scenario, fmu_dir=args.fmu_dir)
+    sc = _load(args)
     print(f"{sc.path}: OK ({len(sc.instances)} instances, {len(sc.connections)} connections, "
           f"{sc.n_ticks} ticks of {sc.base_step} s)")
     return 0
 
 
 def _cmd_export_ssp(args) -> int:
-    from . import api
-    from .ssp import export_ssp
-    scenario = api.load(args.scenario, fmu_dir=args.fmu_dir)
+    from master.ssp import export_ssp
+    scenario = _load(args)
     out = export_ssp(scenario, args.out)
     print(f"wrote {out} ({len(scenario.instances)} components, {len(scenario.connections)} connections)")
     if args.osp_dir:
-        from .osp import write_osp
+        from master.osp import write_osp
         print(f"wrote {write_osp(scenario, Path(args.osp_dir))}")
     return 0
 
 
 def _cmd_build(args) -> int:
-    from . import build
-    names = args.components or sorted(build.COMPONENTS) + sorted(build.NATIVE)
+    from . import builders
+    names = args.components or builders.component_names()
     versions = ("2.0", "3.0") if args.fmi == "all" else (args.fmi,)
     for name in names:
-        if name in build.NATIVE:  # C sources compiled with the system compiler, FMI 2.0
-            print(f"built {build.ensure_built(name, '2.0', args.fmu_dir)}")
-            continue
-        for fmi in versions:
-            print(f"built {build.build_component(name, fmi, args.fmu_dir)}")
+        # the native twin is C compiled with the system compiler, FMI 2.0 only
+        for fmi in builders.NATIVE.get(name, versions):
+            try:
+                print(f"built {builders.build(name, fmi, args.fmu_dir)}")
+            except KeyError as exc:
+                print(f"ves-cosim build: {exc.args[0]}", file=sys.stderr)
+                return int(ExitCode.SCENARIO)
     return 0
 
 
 def _cmd_compare(args) -> int:
-    from .compare import compare, load_tolerances, plot_failures, read_results, report
+    from master.compare import compare, load_tolerances, plot_failures, read_results, report
     from .regression import TOLERANCES
     tolerances = load_tolerances(args.tolerances or (TOLERANCES if TOLERANCES.is_file() else None))
     actual, reference = read_results(args.new), read_results(args.reference)
@@ -107,11 +116,21 @@ def _cmd_regress(args) -> int:
 
 
 def _cmd_describe(args) -> int:
-    from .describe import all_tables, variable_table
+    from master.describe import variable_table
+
+    from . import builders
+    from .tables import all_tables
     if args.all:
         print(all_tables(args.fmu_dir), end="")
     elif args.fmu:
-        print(variable_table(args.fmu, fmu_dir=args.fmu_dir))
+        path = Path(args.fmu)
+        if path.suffix != ".fmu":
+            try:
+                path = builders.ensure_built(args.fmu, "2.0", args.fmu_dir)
+            except KeyError as exc:
+                print(f"ves-cosim describe: {exc.args[0]}", file=sys.stderr)
+                return int(ExitCode.SCENARIO)
+        print(variable_table(path))
     else:
         print("ves-cosim describe: name an FMU or component, or give --all", file=sys.stderr)
         return int(ExitCode.SCENARIO)

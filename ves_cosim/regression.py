@@ -18,12 +18,13 @@ from pathlib import Path
 
 import numpy as np
 
-from .build import PROJECT_DIR
-from .compare import Deviation, Results, Tolerances, compare, first_failure, load_tolerances
-from .errors import SimulationError, StopConditionMet
-from .results import package_versions
+import master
+from master.compare import Deviation, Results, Tolerances, compare, first_failure, load_tolerances, read_results
+from master.errors import SimulationError, StopConditionMet
+from master.results import package_versions
 
-SCENARIO_DIR = PROJECT_DIR / "scenarios"
+from .paths import PROJECT_DIR, SCENARIO_DIR
+
 REGRESSION_DIR = PROJECT_DIR / "tests" / "regression"
 GOLDEN_DIR = REGRESSION_DIR / "goldens"
 TOLERANCES = REGRESSION_DIR / "tolerances.toml"
@@ -46,11 +47,10 @@ class Run:
 def run_scenario(path: Path) -> Run:
     """Run a scenario as the suite does: a stop condition or an FMU failure is part of
     the behaviour under test, recorded as the run's status."""
-    from . import api
-    sc = api.load(path)
+    sc = master.load(path)
     status = "ok"
     try:
-        data = api.simulate(sc)
+        data = master.simulate(sc)
     except StopConditionMet as exc:
         data, status = exc.results, "stopped"
     except SimulationError as exc:
@@ -82,7 +82,6 @@ def check(scenario: Path, tolerances: Tolerances | None = None,
     """Run a scenario (unless given) and compare it with its golden; returns the
     deviations and, if anything fails, one message naming the scenario, the variable,
     the time and the deviation."""
-    from .compare import read_results
     tolerances = tolerances or load_tolerances(TOLERANCES)
     golden = read_results(golden_path(scenario))
     run = run or run_scenario(Path(scenario))

@@ -2,7 +2,7 @@
  *
  * A C twin of the pythonfmu "actuators" FMU (components/actuators/fmu.py): the same
  * variables (names, value references, units, start values, from the generated header
- * ves_actuators_generated.h, which master/native.py writes from Actuators.VARIABLES),
+ * ves_actuators_generated.h, which ves_cosim/builders/native.py writes from Actuators.VARIABLES),
  * the same rest-state initialization from the leg commands present at initialization,
  * and per FMU step a whole number of 2900 Hz servo ticks, each followed by forward
  * kinematics of pose, velocity and acceleration.
@@ -41,7 +41,7 @@ typedef enum {
 #define ST_ANY (ST_INSTANTIATED | ST_INIT | ST_STEP | ST_TERMINATED | ST_ERROR)
 #define ST_GET (ST_INIT | ST_STEP | ST_TERMINATED | ST_ERROR)
 
-/* log categories of the model description (master/build.py LOG_CATEGORIES) */
+/* log categories of the model description (ves_cosim/builders/model_description.py LOG_CATEGORIES) */
 enum { CAT_WARNING, CAT_DISCARD, CAT_ERROR, CAT_FATAL, CAT_ALL, N_CATEGORIES };
 static const char *const CATEGORY_NAMES[N_CATEGORIES] = {
     "logStatusWarning", "logStatusDiscard", "logStatusError", "logStatusFatal", "logAll"};

@@ -24,7 +24,7 @@ typedef struct {
 } VesGeometry;
 
 /* The constants VES_FK_TOL (1e-12), VES_FK_ROUNDOFF_STEP (1e-14) and VES_FK_MAX_ITER (50)
- * come from the generated header, taken from kinematics.py by master/native.py. */
+ * come from the generated header, taken from kinematics.py by ves_cosim/builders/native.py. */
 
 /* Pose from leg lengths L[6] starting from guess[6]; result in pose[6] (may alias guess).
  * Returns 0, or nonzero with a message in msg (bad lengths, J_NR singular, no convergence). */

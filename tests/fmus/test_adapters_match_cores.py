@@ -10,7 +10,7 @@ from components.controller.trajectory import TrajectoryParams
 from components.stewart.geometry import load_geometry
 from components.stewart.kinematics import (forward_acceleration, forward_kinematics,
                                            forward_velocity, inverse_kinematics)
-from master import build
+from ves_cosim import builders as build
 from master.fmi import FmuFile, FmuInstance
 
 GEOM = load_geometry()

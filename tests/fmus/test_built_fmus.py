@@ -10,7 +10,7 @@ import pytest
 from fmpy.validation import validate_fmu
 
 from components.registry import COMPONENTS
-from master import build
+from ves_cosim import builders as build
 from master.fmi import FmuFile
 
 
@@ -69,14 +69,14 @@ def test_rebuilds_only_when_sources_change(tmp_path, monkeypatch):
     path = build.ensure_built("probe", fmu_dir=tmp_path)
     mtime = path.stat().st_mtime_ns
     assert build.ensure_built("probe", fmu_dir=tmp_path).stat().st_mtime_ns == mtime
-    monkeypatch.setattr(build, "source_hash", lambda: "0" * 64)
+    monkeypatch.setattr(build.pythonfmu, "source_hash", lambda: "0" * 64)
     build.ensure_built("probe", fmu_dir=tmp_path)
     assert build.built_hash(path) == "0" * 64
 
 
 def test_docs_variable_tables_match_the_built_fmus():
     from conftest import ROOT
-    from master.describe import all_tables
+    from ves_cosim.tables import all_tables
     documented = (ROOT / "docs" / "fmus.md").read_text()
     assert documented == all_tables(), "docs/fmus.md is stale: run ves-cosim describe --all > docs/fmus.md"
 
@@ -103,14 +103,14 @@ def test_build_takes_the_installed_runtime_not_a_copy_on_sys_path(tmp_path, monk
     fake.mkdir(parents=True)
     (fake / "__init__.py").write_text("")
     monkeypatch.syspath_prepend(str(fake.parent))
-    path = build.build_component("probe", "2.0", fmu_dir=tmp_path / "out")
+    path = build.build("probe", "2.0", fmu_dir=tmp_path / "out")
     with zipfile.ZipFile(path) as z:
         assert "binaries/linux64/ves_probe.so" in z.namelist()
 
 
 @pytest.mark.parametrize("case", ["joint limits", "robot file"])
 def test_bad_robot_input_is_refused_before_the_run(write_scenario, tmp_path, capsys, case):
-    from master.cli import main
+    from ves_cosim.cli import main
     robot, extra = "puma560", ""
     if case == "joint limits":
         extra = '"joint.motion" = "hold, quintic, hold, hold, hold, hold"\n"joint.final[2]" = 2.0\n'

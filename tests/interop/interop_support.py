@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from master.build import ensure_built
+from ves_cosim.builders import ensure_built
 
 DATA = Path(__file__).parent / "data"
 

@@ -10,7 +10,7 @@ from lxml import etree
 
 import master
 from conftest import ROOT
-from master.cli import main
+from ves_cosim.cli import main
 from master.ssp import NS, export_ssp, schema_errors, validate_archive
 
 Z_SINE = ROOT / "scenarios" / "trajectory_z_sine.toml"

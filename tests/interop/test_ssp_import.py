@@ -10,7 +10,7 @@ import pytest
 import master
 from fmu_edit import model_exchange_only
 from interop_support import DATA, hand_written, probe_fmu  # noqa: F401 (fixtures)
-from master.cli import main
+from ves_cosim.cli import main
 from master.errors import ScenarioError
 
 SSD = (DATA / "hand_written.ssd").read_text(encoding="utf-8")

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import master
-from master.cli import main
+from ves_cosim.cli import main
 from master.errors import SimulationError, StopConditionMet
 
 RUN = """

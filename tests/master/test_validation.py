@@ -4,7 +4,7 @@ from __future__ import annotations
 import pytest
 
 import master
-from master.cli import main
+from ves_cosim.cli import main
 from master.errors import ScenarioError
 
 BASE = """

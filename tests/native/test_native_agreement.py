@@ -28,7 +28,8 @@ import pytest
 from components import filters as flt
 from components.units import INCH_M
 from components.stewart.kinematics import inverse_jacobian, newton_raphson_jacobian
-from master import build, native
+from ves_cosim import builders as build
+from ves_cosim.builders import native
 
 from native_support import (CONFIGS, DISCRETE, GEOM, NO_QUANTIZATION, SCHEDULE, drive, full_scales,
                             group_max, loop_constants, scaled_deviation, start_value, worst)

@@ -15,7 +15,8 @@ from fmpy.validation import validate_fmu
 
 from components.actuators.fmu import Actuators
 from components.fmu_adapter import Var
-from master import build, native
+from ves_cosim import builders as build
+from ves_cosim.builders import native
 
 from native_support import HOME_COUNTS, TICK
 

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from master import native
+from ves_cosim.builders import native
 
 from native_support import drive
 

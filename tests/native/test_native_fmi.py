@@ -12,7 +12,8 @@ from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
 from fmpy.fmi1 import FMICallException
 from fmpy.logging import addLoggerProxy
 
-from master import build, native
+from ves_cosim import builders as build
+from ves_cosim.builders import native
 from master.errors import SimulationError
 from master.fmi import FmuFile, FmuInstance
 
@@ -61,7 +62,7 @@ def test_geometry_file_is_refused_with_how_to_rebuild(fmu):
     try:
         inst.instantiate()
         text = _fails(lambda: inst.set([fmu.variables["geometry.file"]], ["/some/other.toml"]),
-                      "cannot read geometry files", "geometry.toml", "rebuild", "build_native_actuators")
+                      "cannot read geometry files", "geometry.toml", "rebuild", "ves-cosim build actuators_c")
         assert "/some/other.toml" in text
     finally:
         inst.close()

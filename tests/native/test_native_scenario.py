@@ -16,7 +16,7 @@ import numpy as np
 
 import master
 from conftest import ROOT, load_analysis
-from master import native
+from ves_cosim.builders import native
 
 from native_support import full_scales
 

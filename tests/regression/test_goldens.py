@@ -8,8 +8,8 @@ import pytest
 
 from conftest import edit
 
-from master import regression
-from master.cli import main
+from ves_cosim import regression
+from ves_cosim.cli import main
 from master.compare import compare, load_tolerances, read_results
 
 SCENARIOS = regression.scenario_files()

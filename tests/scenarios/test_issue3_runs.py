@@ -14,7 +14,7 @@ from components.sensor import core as sensor_core
 from components.stewart.mounting import load_mounting
 from conftest import ROOT, load_analysis
 from master.compare import read_results
-from master.regression import golden_path
+from ves_cosim.regression import golden_path
 
 SENSOR = sensor_core.load_sensor_params()
 

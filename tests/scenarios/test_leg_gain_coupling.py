@@ -9,6 +9,7 @@ from __future__ import annotations
 import pytest
 
 import master
+from conftest import edit
 
 COUNTS_PER_M = 363.6 / 0.0254     # report eq (2.7b), components/stewart/geometry.toml
 
@@ -53,9 +54,26 @@ def test_shared_gain_sets_the_controllers_derived_limit(kp, write_scenario):
 
 
 def test_a_parameter_bound_to_a_shared_one_cannot_be_set_again(write_scenario):
-    text = SCENARIO.format(kp=4250.0).replace(
-        'step = "1/2900"\n', 'step = "1/2900"\n[instances.actuators.parameters]\nkp = 4250.0\n', 1)
+    text = edit(SCENARIO.format(kp=4250.0), 'component = "actuators"\nstep = "1/2900"\n',
+                'component = "actuators"\nstep = "1/2900"\n[instances.actuators.parameters]\nkp = 4250.0\n')
     with pytest.raises(master.ScenarioError) as err:
         master.load(write_scenario(text))
     message = str(err.value)
     assert "parameters.leg_kp.bind[0]" in message and "set it in one place" in message
+
+
+def test_a_gain_set_on_the_actuators_alone_is_refused_naming_both_instances(write_scenario):
+    # today's form before shared parameters: the controller would keep the 8500 limit
+    text = edit(SCENARIO.format(kp=4250.0), '''[parameters.leg_kp]
+value = 4250.0
+bind = ["actuators.kp", "controller.leg.kp"]
+description = "Kp of the leg PD loops; the controller derives its position-error limit from it"
+''', "")
+    text = edit(text, 'component = "actuators"\nstep = "1/2900"\n',
+                'component = "actuators"\nstep = "1/2900"\n[instances.actuators.parameters]\nkp = 4250.0\n')
+    with pytest.raises(master.ScenarioError) as err:
+        master.load(write_scenario(text))
+    (problem,) = err.value.problems
+    assert problem.key == "instances.actuators.parameters.kp"
+    assert "actuators.kp = 4250 but controller.leg.kp = 8500" in problem.message
+    assert "'controller' and 'actuators' must use one gain" in problem.message

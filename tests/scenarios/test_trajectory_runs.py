@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from conftest import ROOT, load_analysis
-from master.cli import main
+from ves_cosim.cli import main
 
 tracking = load_analysis("tracking")
 

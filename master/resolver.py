@@ -1,0 +1,51 @@
+"""Where built-in components come from: a component resolver, given by the caller.
+
+The master knows FMI and nothing of the components a project ships. A scenario that says
+``component = "actuators"`` needs a *component resolver*: an object with
+
+- ``resolve(component, fmi) -> Path``: the FMU of that component for FMI version ``fmi``
+  ("2.0" or "3.0"), built first if the resolver builds FMUs; raise ``KeyError`` with a
+  message for a name it does not know;
+- optionally ``check(scenario) -> list[Problem]``: rules of the domain that the master
+  cannot know (for example that two instances' parameters must agree); each problem
+  names the file and the key, and the scenario is refused with all of them.
+
+Callers pass one to :func:`master.load` (``components=``). Without one, the master looks
+for a factory registered under the entry-point group :data:`ENTRY_POINT_GROUP` (an
+installed application registers one in its ``pyproject.toml``) and calls it with no
+arguments; with none registered, a scenario naming a built-in component is refused
+(exit 2), naming the instance. FMUs given by path never need a resolver.
+"""
+from __future__ import annotations
+
+import logging
+from importlib.metadata import entry_points
+from pathlib import Path
+from typing import Protocol, runtime_checkable
+
+ENTRY_POINT_GROUP = "master.component_resolvers"
+
+_log = logging.getLogger(__name__)
+
+
+@runtime_checkable
+class ComponentResolver(Protocol):
+    def resolve(self, component: str, fmi: str) -> Path:
+        """The FMU of a built-in component (KeyError for an unknown name)."""
+
+
+def default_resolver() -> ComponentResolver | None:
+    """The registered resolver (the first by entry-point name), or None if none is
+    registered or it cannot be imported."""
+    for ep in sorted(entry_points(group=ENTRY_POINT_GROUP), key=lambda e: e.name):
+        try:
+            return ep.load()()
+        except Exception as exc:  # an uninstalled or broken application: no resolver
+            _log.debug("component resolver %s (%s) unavailable: %s", ep.name, ep.value, exc)
+    return None
+
+
+def domain_problems(resolver, scenario) -> list:
+    """The resolver's own checks of a loaded scenario (none if it has no ``check``)."""
+    check = getattr(resolver, "check", None)
+    return list(check(scenario)) if check is not None else []

@@ -1,0 +1,150 @@
+"""The three layers and their import rules (docs/ARCHITECTURE.md), read from the import
+statements themselves, and the master running FMUs with the other two layers absent."""
+from __future__ import annotations
+
+import ast
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+
+from conftest import ROOT
+
+#: Helpers every adapter may use besides its own package (docs/ARCHITECTURE.md).
+ADAPTER_HELPERS = {"components.fmu_adapter", "components.frames", "components.stewart.mounting",
+                   "components.stewart.fmu_support", "components.datafile"}
+PROJECT_PACKAGES = ("components", "master", "ves_cosim")
+
+
+def _module_name(path: Path) -> str:
+    parts = list(path.relative_to(ROOT).with_suffix("").parts)
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def imports_of(path: Path) -> set[str]:
+    """Absolute names of the project modules a file imports (relative imports resolved)."""
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    package = _module_name(path).split(".")
+    if path.name != "__init__.py":
+        package = package[:-1]
+    found = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            found.update(a.name for a in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package[:len(package) - node.level + 1]
+                module = ".".join(base + ([node.module] if node.module else []))
+            else:
+                module = node.module or ""
+            # "from . import x" names modules: count each
+            found.update(f"{module}.{a.name}" if not node.module else module for a in node.names)
+    return {m for m in found if m.split(".")[0] in PROJECT_PACKAGES}
+
+
+def files(package: str) -> list[Path]:
+    return sorted((ROOT / package).rglob("*.py"))
+
+
+def _violations(package: str, rule) -> list[str]:
+    out = []
+    for path in files(package):
+        for module in sorted(imports_of(path)):
+            why = rule(path, module)
+            if why:
+                out.append(f"{path.relative_to(ROOT)} imports {module}: {why}")
+    return out
+
+
+def test_the_import_parser_sees_relative_and_absolute_imports():
+    found = imports_of(ROOT / "components" / "controller" / "fmu.py")
+    assert "components.fmu_adapter" in found and "components.controller.setup" in found
+
+
+def test_components_import_neither_the_master_nor_the_application():
+    def rule(path, module):
+        top = module.split(".")[0]
+        return f"components may not import {top}" if top in ("master", "ves_cosim") else None
+    assert not _violations("components", rule)
+
+
+def test_the_master_imports_neither_components_nor_the_application():
+    def rule(path, module):
+        top = module.split(".")[0]
+        return f"the master knows FMI only, not {top}" if top in ("components", "ves_cosim") else None
+    assert not _violations("master", rule)
+
+
+def test_components_import_each_other_relatively():
+    bad = []
+    for path in files("components"):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.ImportFrom) and not node.level and (node.module or "").startswith("components"):
+                bad.append(str(path.relative_to(ROOT)))
+            if isinstance(node, ast.Import) and any(a.name.startswith("components") for a in node.names):
+                bad.append(str(path.relative_to(ROOT)))
+    assert not bad, "the FMU builder renames the package: import relatively (docs/CONVENTIONS.md)"
+
+
+def test_adapters_import_only_their_package_and_the_shared_helpers():
+    adapters = [p for p in files("components") if p.name == "fmu.py" or p.name.endswith("_fmu.py")]
+    assert len(adapters) >= 7
+    bad = []
+    for path in adapters:
+        own = _module_name(path).rsplit(".", 1)[0]
+        for module in imports_of(path):
+            if not (module == own or module.startswith(own + ".") or module in ADAPTER_HELPERS):
+                bad.append(f"{path.relative_to(ROOT)} imports {module}")
+    assert not bad, "adapters only map variables: " + "; ".join(bad)
+
+
+BLOCKED_RUN = """
+import importlib.abc, sys
+class Block(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path=None, target=None):
+        if name.split(".")[0] in ("components", "ves_cosim"):
+            raise ImportError(f"{name} is blocked for this test")
+sys.meta_path.insert(0, Block())
+import master
+r = master.simulate(sys.argv[1])
+assert not any(m.split(".")[0] in ("components", "ves_cosim") for m in sys.modules), "leaked"
+print(len(r), float(r["time"][-1]), float(r["b.u_seen"][-1]))
+try:
+    master.load(sys.argv[2])
+except master.ScenarioError as exc:
+    print("REFUSED", exc)
+"""
+
+
+def test_the_master_runs_fmus_by_path_without_components_or_application(tmp_path):
+    from ves_cosim.builders import ensure_built
+    probe = ensure_built("probe", "2.0")
+    (tmp_path / "by_path.toml").write_text(textwrap.dedent(f"""
+        [simulation]
+        stop = 0.05
+        [instances.a]
+        fmu = "{probe}"
+        step = 0.01
+        [instances.b]
+        fmu = "{probe}"
+        step = 0.01
+        [[connections]]
+        from = "a.y"
+        to = "b.u"
+        """))
+    (tmp_path / "builtin.toml").write_text(textwrap.dedent("""
+        [simulation]
+        stop = 0.05
+        [instances.legs]
+        component = "actuators"
+        step = "1/2900"
+        """))
+    proc = subprocess.run([sys.executable, "-c", BLOCKED_RUN, str(tmp_path / "by_path.toml"),
+                           str(tmp_path / "builtin.toml")], capture_output=True, text=True, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    rows, last, _ = proc.stdout.splitlines()[0].split()
+    assert int(rows) == 6 and float(last) == pytest.approx(0.05)
+    refusal = proc.stdout.split("REFUSED", 1)[1]
+    assert "instances.legs.component" in refusal and "'legs'" in refusal and "no component resolver" in refusal
