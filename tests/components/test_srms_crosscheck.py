@@ -168,10 +168,11 @@ def _mac(a, b):
     return (a @ b) ** 2 / ((a @ a) * (b @ b))
 
 
-@pytest.mark.parametrize("configuration,payload", [("capture", False), ("deploy", True)])
+@pytest.mark.parametrize("payload", [False, True])
+@pytest.mark.parametrize("configuration", ["unberth", "low_hover", "deploy", "capture"])
 def test_frequencies_and_end_effector_shapes_agree_with_opensees(configuration, payload):
-    # capture: the configuration the joint springs were tuned on; deploy with the payload
-    # cylinder: a 3-D pose of the wrist, a 14.5 t rigid body on a rigid link.
+    # every configuration, unloaded and with the payload cylinder (a 14.5 t rigid body
+    # on a rigid link); about 0.1 s each
     model = _OpenSeesArm(DEFAULT_ARM, configuration, DEFAULT_ARM.elements_per_boom, payload)
     f_ops, phi_ops = model.modes(N_MODES)
     ours = fe_model.modes(DEFAULT_ARM, configuration, N_MODES, payload=payload)
