@@ -34,6 +34,8 @@ class Var:
     start: object = None      #: required for parameters and inputs
     variability: str | None = None  #: default: fixed (parameters), discrete (outputs, inputs)
     init_depends_on_inputs: bool = True  #: outputs: do initial values depend on the inputs?
+    #: former names kept for one release as FMI aliases (same value reference), deprecated
+    aliases: tuple[str, ...] = ()
 
     @property
     def effective_variability(self) -> str:
@@ -45,16 +47,19 @@ class Var:
 
 
 def vector(name: str, n: int, kind: str, causality: str, description: str,
-           unit: str | None = None, start=None, labels: list[str] | None = None, **kw) -> list[Var]:
+           unit: str | None = None, start=None, labels: list[str] | None = None,
+           former_name: str | None = None, **kw) -> list[Var]:
     """``name[1]`` ... ``name[n]``; ``start`` may be a scalar or a sequence of n values;
-    ``labels`` name the elements in the descriptions (e.g. x, y, z, alpha, beta, gamma)."""
+    ``labels`` name the elements in the descriptions (e.g. x, y, z, alpha, beta, gamma);
+    ``former_name`` keeps ``former_name[i]`` as a deprecated alias of each element."""
     starts = list(start) if isinstance(start, (list, tuple, np.ndarray)) else [start] * n
     out = []
     for i in range(n):
         label = labels[i] if labels else str(i + 1)
+        aliases = (f"{former_name}[{i + 1}]",) if former_name else ()
         out.append(Var(f"{name}[{i + 1}]", kind, causality, f"{description} ({label})",
                        unit[i] if isinstance(unit, (list, tuple)) else unit,
-                       None if starts[i] is None else _plain(starts[i]), **kw))
+                       None if starts[i] is None else _plain(starts[i]), aliases=aliases, **kw))
     return out
 
 
