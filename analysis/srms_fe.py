@@ -34,7 +34,7 @@ import numpy as np
 import scipy.optimize
 
 from components.srms import fe_model
-from components.srms.arm import CONFIGURATIONS, JOINT_NAMES, ArmParams, load_arm
+from components.srms.arm import JOINT_NAMES, ArmParams, load_arm
 
 MESHES = (1, 2, 4, 8, 11, 16, 32, 64)
 FIRST_MODE_HZ, SECOND_MODE_HZ = (0.33, 0.75), (0.44, 0.93)   # checks ([SPAR] envelope)
@@ -67,6 +67,8 @@ class Tuning:
 
 def tune(arm: ArmParams, configuration: str | None = None, target_hz=None) -> Tuning:
     """Solve the two stiffness factors (module docstring) for the target pair [Hz]."""
+    if not arm.tuning and (configuration is None or target_hz is None):
+        raise ValueError(f"{arm.source} has no [tuning] table: give configuration and target_hz")
     configuration = configuration or arm.tuning["configuration"]
     target = np.asarray(target_hz if target_hz is not None else arm.tuning["target_hz"], float)
     tau = np.array([j.rated_torque_Nm for j in arm.joints])

@@ -261,6 +261,17 @@ def test_tuned_configuration_matches_the_published_pair(first_modes):
     np.testing.assert_allclose(f, t["target_hz"], rtol=1e-3)
 
 
+def test_arm_file_springs_are_the_result_of_the_cited_tuning():
+    # arm.toml cites `python analysis/srms_fe.py --tune`; its values are that result
+    # rounded to 4 digits (so the re-run starts at the solution and takes a few steps)
+    from conftest import load_analysis
+    result = load_analysis("srms_fe").tune(DEFAULT_ARM)
+    in_file = [j.stiffness_Nm_per_rad for j in DEFAULT_ARM.joints]
+    np.testing.assert_allclose(in_file, result.stiffness_Nm_per_rad, rtol=5e-4)
+    np.testing.assert_allclose(result.frequencies_hz, DEFAULT_ARM.tuning["target_hz"], rtol=1e-9)
+    assert result.c_pitch / result.c_other == pytest.approx(1.107, abs=1e-3)
+
+
 @pytest.mark.parametrize("configuration", UNTUNED)
 def test_untuned_configurations_fall_in_the_published_envelope(first_modes, configuration):
     # [SPAR] unloaded sets: first modes 0.346-0.709 Hz, second 0.461-0.881 Hz
