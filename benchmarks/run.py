@@ -284,6 +284,22 @@ def machine() -> list[str]:
 BLAS_THREAD_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
 
+def tree_fingerprint() -> str:
+    """Names, sizes and modification times of the sources a run uses: if they change during
+    an invocation (someone editing the tree), its numbers mix versions."""
+    import hashlib
+    h = hashlib.sha256()
+    for top in ("master", "components", "ves_cosim", "fmus", "scenarios"):
+        base = ROOT / top
+        if not base.is_dir():
+            continue
+        for p in sorted(base.rglob("*")):
+            if p.suffix in (".py", ".c", ".h", ".toml") and "__pycache__" not in p.parts:
+                st = p.stat()
+                h.update(f"{p.relative_to(ROOT)} {st.st_size} {st.st_mtime_ns}\n".encode())
+    return h.hexdigest()
+
+
 # -- measuring -------------------------------------------------------------------------------
 
 @dataclass
@@ -488,6 +504,10 @@ def main(argv: list[str] | None = None) -> int:
 
     for line in machine():
         print(line, flush=True)
+    # libcosim's child runs `python -m master.libcosim`, which imports the master found from
+    # its working directory first: make that this tree's, the one this process imports
+    os.chdir(ROOT)
+    fingerprint = tree_fingerprint()
     with tempfile.TemporaryDirectory(prefix="ves_bench_") as tmp:
         tmp = Path(tmp)
         if args.profile:
@@ -502,6 +522,10 @@ def main(argv: list[str] | None = None) -> int:
         print("libcosim: " + ", ".join(f"{k} {v}" for k, v in versions.items()))
     print()
     print("\n".join(table(results, args.repeat)))
+    if tree_fingerprint() != fingerprint:
+        print("\nWARNING: sources under master/, components/, ves_cosim/, fmus/ or scenarios/ changed during this "
+              "invocation; its numbers (and libcosim's child processes) may mix versions. Benchmark a snapshot: "
+              "git worktree add /tmp/bench HEAD, or git archive HEAD | tar -x -C DIR.")
     return 1 if any(r.failure for r in results) else 0
 
 
