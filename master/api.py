@@ -10,25 +10,16 @@ are attached to the exception as ``exc.results`` (and, for ``run``, already writ
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from .errors import SimulationError, StopConditionMet
 from .execution import Execution, RunOutcome
-from .results import manifest, write_csv, write_manifest, write_mat, write_plots
+from .results import manifest, write_manifest, write_plots
 from .resolver import ComponentResolver, default_resolver
 from .scenario import Scenario, load_scenario
-
-
-@dataclass
-class RunResult:
-    scenario: Scenario
-    results: np.ndarray
-    outcome: RunOutcome
-    out_dir: Path | None
-    files: list[str]
+from .writers import WRITERS, Columns
 
 
 def load(path: str | Path, components: ComponentResolver | None = None) -> Scenario:
@@ -45,15 +36,11 @@ def load(path: str | Path, components: ComponentResolver | None = None) -> Scena
     return load_scenario(path, components)
 
 
-def _execute(scenario: Scenario, progress: bool) -> tuple[np.ndarray, RunOutcome]:
-    outcome = Execution(scenario, progress=progress).run()
-    return outcome.structured(), outcome
-
-
 def simulate(scenario: str | Path | Scenario, progress: bool = False) -> np.ndarray:
     """Run a scenario and return its recorded results; writes no files."""
     sc = scenario if isinstance(scenario, Scenario) else load(scenario)
-    results, outcome = _execute(sc, progress)
+    outcome = Execution(sc, progress=progress).run()
+    results = outcome.structured()
     if outcome.error is not None:
         outcome.error.results = results
         raise outcome.error
@@ -64,38 +51,79 @@ def default_out_dir(scenario: Scenario) -> Path:
     return Path(scenario.directory) if scenario.directory else Path("results") / scenario.name
 
 
-def run(scenario: str | Path | Scenario, out_dir: str | Path | None = None,
-        progress: bool = False, plots: bool = True) -> RunResult:
-    """Run a scenario and write ``results.csv``, ``results.mat``, ``manifest.json`` and the
-    plots to ``out_dir`` (default ``results/<scenario>/``). The files are written on every
-    path, including a failing FMU or a stop condition, which are then re-raised."""
-    sc = scenario if isinstance(scenario, Scenario) else load(scenario)
-    out = Path(out_dir) if out_dir is not None else default_out_dir(sc)
-    out.mkdir(parents=True, exist_ok=True)
-    results, outcome = _execute(sc, progress)
-    files = []
-    if "csv" in sc.formats:
-        write_csv(out / "results.csv", results)
-        files.append("results.csv")
-    if "mat" in sc.formats:
-        write_mat(out / "results.mat", results)
-        files.append("results.mat")
-    if plots:
-        files += write_plots(out, sc, results)
+def _status(outcome: RunOutcome) -> tuple[str, str]:
     error = outcome.error
     if error is None:
-        status, message = "ok", f"completed at t = {outcome.end_time:g} s"
-    elif isinstance(error, StopConditionMet):
-        status, message = "stopped", str(error)
-    else:
-        status, message = "failed", str(error)
-    write_manifest(out / "manifest.json", manifest(sc, outcome, files + ["manifest.json"], status, message))
-    files.append("manifest.json")
-    result = RunResult(sc, results, outcome, out, files)
-    if error is not None:
-        error.results = results
-        error.run_result = result
-        raise error
+        return "ok", f"completed at t = {outcome.end_time:g} s"
+    if isinstance(error, StopConditionMet):
+        return "stopped", str(error)
+    return "failed", str(error)
+
+
+class _Files:
+    """The run's output folder: opened once initialization has succeeded (a run refused
+    before writes nothing there), then the writers and the manifest ("running")."""
+
+    def __init__(self, scenario: Scenario, out: Path, plots: bool):
+        self.scenario, self.out, self.plots = scenario, out, plots
+        self.writers = []
+        self.files: list[str] = []
+        self.opened = False
+
+    def open(self, columns: Columns) -> list:
+        self.out.mkdir(parents=True, exist_ok=True)
+        self.opened = True
+        self.writers = [WRITERS[f](self.out / WRITERS[f].file_name, columns) for f in self.scenario.formats]
+        self.files = [w.file_name for w in self.writers]
+        write_manifest(self.out / "manifest.json",
+                       manifest(self.scenario, "running", "initialized; running", self.files + ["manifest.json"]))
+        return [w.rows for w in self.writers]
+
+    def close(self, outcome: RunOutcome) -> None:
+        for w in self.writers:
+            w.close(outcome.data)
+        if self.plots:
+            self.files += write_plots(self.out, self.scenario, outcome.data, outcome.names)
+        self.files.append("manifest.json")
+        status, message = _status(outcome)
+        write_manifest(self.out / "manifest.json", manifest(self.scenario, status, message, self.files, outcome))
+
+
+class RunResult:
+    """A finished run: the scenario, what happened, where the files are. ``results`` (a
+    structured array, as ``simulate`` returns) is built on first use."""
+
+    def __init__(self, scenario: Scenario, outcome: RunOutcome, out_dir: Path | None, files: list[str]):
+        self.scenario, self.outcome, self.out_dir, self.files = scenario, outcome, out_dir, files
+        self._results = None
+
+    @property
+    def results(self) -> np.ndarray:
+        if self._results is None:
+            self._results = self.outcome.structured()
+        return self._results
+
+
+def run(scenario: str | Path | Scenario, out_dir: str | Path | None = None,
+        progress: bool = False, plots: bool = True) -> RunResult:
+    """Run a scenario and write the result files of its ``output.formats``, the manifest and
+    the plots to ``out_dir`` (default ``results/<scenario>/``).
+
+    Nothing is written before initialization has succeeded; then the manifest says
+    "running" and the rows are streamed while the run goes; at the end the files are
+    completed on every path (a failing FMU or a stop condition, which are then re-raised
+    with the results attached)."""
+    sc = scenario if isinstance(scenario, Scenario) else load(scenario)
+    out = Path(out_dir) if out_dir is not None else default_out_dir(sc)
+    files = _Files(sc, out, plots)
+    outcome = Execution(sc, progress=progress, sinks=files.open).run()
+    if files.opened:
+        files.close(outcome)
+    result = RunResult(sc, outcome, out, files.files)
+    if outcome.error is not None:
+        outcome.error.results = result.results
+        outcome.error.run_result = result
+        raise outcome.error
     return result
 
 

@@ -1,37 +1,51 @@
-"""Execution of a validated scenario: lifecycle, multi-rate schedule and exchange.
+"""Execution of a validated scenario: lifecycle, the schedule built once, exchange.
 
-Roles follow libcosim's: the *execution* owns the FMU instances and their lifecycle, the
-*algorithm* decides who steps at which tick and which values each input sees, and
-*observers* (the recorder, the progress bar) only read.
+Roles follow libcosim's: the *execution* (this module) owns the FMU instances and their
+lifecycle; the *algorithm* (:mod:`.algorithms`) decides who steps at a tick and which
+values each input sees; *observers* (:mod:`.observers`: the recorder, the stop
+conditions, the progress bar) only read; *writers* (:mod:`.writers`) take the recorded
+rows while the run goes.
 
 Time and exchange semantics (DESIGN section 4):
 
-- time is the integer tick ``k``; ``t = start + k * base_step``;
+- time is the integer tick ``k``; ``t = start + k * base_step`` (:class:`.TimeGrid`);
 - an instance with decimation ``d`` steps at ticks ``k % d == 0``, from ``t_k`` by
-  ``d * base_step``;
+  ``t_{k+d} - t_k`` (the difference of the two grid times, as libcosim hands it);
 - the outputs an instance computes in its step from ``k`` to ``k + d`` are *published*
   at tick ``k + d``: that is when they become the instance's current values;
-- **Jacobi** (default): every instance due at tick ``k`` reads its inputs from the current
-  values at tick ``k`` (sample and hold), then all due instances step;
-- **Gauss-Seidel**: instances due at tick ``k`` step one after another in the declared
-  order, and each reads the newest values, including those its predecessors just computed
-  in this tick (so a fast instance after a slow one sees the slow one's end-of-step values).
+- the recorder samples published values, so a row at tick ``k`` holds every variable at
+  ``t_k`` under every algorithm.
 
-The recorder always samples current values, so a recorded row at tick ``k`` holds every
-variable at time ``t_k`` under both algorithms.
+The schedule is built once before the run: the pattern of due instances repeats with
+the least common multiple of the decimations and the record interval, and every tick of
+that period gets its tuple of operations (publish, record, stop conditions, then the
+algorithm's operations). Values move between preallocated ctypes buffers with
+``memmove`` and raw FMI calls (:class:`.fmi.Port`); the loop builds no containers.
 """
 from __future__ import annotations
 
+import ctypes
 import math
+import tempfile
 import time as wallclock
 from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
+from .algorithms import ALGORITHMS
 from .errors import InitializationError, SimulationError, StopConditionMet
-from .fmi import Accessor, FmuInstance, Variable
+from .fmi import FmuInstance, Port, Variable
 from .names import Ref
+from .observers import Progress, Recorder, StopConditions
 from .scenario import Scenario
+from .timebase import TimeGrid
+from .writers import Columns, RowSpool
+
+#: Periods up to this many ticks are tabulated before the run; longer patterns (steps
+#: with a huge common multiple) are tabulated per distinct set of due instances instead.
+MAX_TABULATED_PERIOD = 1 << 16
 
 
 @dataclass
@@ -54,7 +68,7 @@ class RunOutcome:
 
     names: list[str]
     kinds: list[str]
-    data: np.ndarray            #: (rows, 1 + len(names)) float64, column 0 is time
+    data: np.ndarray            #: (rows, 1 + len(names)) float64, column 0 is time (may be a memory map)
     stats: RunStats
     error: Exception | None = None   #: SimulationError or StopConditionMet if the run ended early
     end_time: float | None = None
@@ -71,48 +85,155 @@ class RunOutcome:
         return out
 
 
-class _Slot:
-    """One instance at run time: its FMU instance, schedule and exchanged values."""
+class _Outputs:
+    """The values of one instance's variables of one FMI type that others read.
 
-    def __init__(self, name: str, inst: FmuInstance, decimation: int):
+    ``port.values`` holds the newest values (filled by each ``get``); ``published`` the
+    values published at the last boundary the instance reached."""
+
+    def __init__(self, port: Port):
+        self.port = port
+        self.index = {v.name: i for i, v in enumerate(port.variables)}
+        self.real = port.kind == "real"
+        if port.native:
+            self.published = (port.ctype * port.n)()
+            self.nbytes = ctypes.sizeof(self.published)
+            self.newest_addr = ctypes.addressof(port.values)
+            self.published_addr = ctypes.addressof(self.published)
+        else:
+            self.published = list(port.values)
+
+    def publish(self) -> None:
+        if self.port.native:
+            ctypes.memmove(self.published_addr, self.newest_addr, self.nbytes)
+        else:
+            self.published[:] = self.port.values
+
+
+def _copier(dst: Port, sources: list[tuple[_Outputs, int]], newest: bool) -> Callable[[], None]:
+    """Fill ``dst.values`` from the sources' published (or newest) values: runs of
+    consecutive positions of one buffer of the same C type are one ``memmove``; anything
+    else (strings, or FMI 3.0 Float32 into Float64) is copied element by element."""
+    runs: list[list] = []   # [dst_start, outputs, src_start, count]
+    for i, (out, pos) in enumerate(sources):
+        last = runs[-1] if runs else None
+        if (last is not None and last[1] is out and last[2] + last[3] == pos
+                and last[0] + last[3] == i):
+            last[3] += 1
+        else:
+            runs.append([i, out, pos, 1])
+    fast, slow = [], []
+    for d0, out, s0, n in runs:
+        if dst.native and out.port.native and out.port.ctype is dst.ctype:
+            size = ctypes.sizeof(dst.ctype)
+            src = out.newest_addr if newest else out.published_addr
+            fast.append((ctypes.addressof(dst.values) + d0 * size, src + s0 * size, n * size))
+        else:
+            slow.append((d0, out, s0, n))
+    memmove = ctypes.memmove
+    if not slow:
+        if len(fast) == 1:
+            (d_addr, s_addr, nbytes), = fast
+            return lambda: memmove(d_addr, s_addr, nbytes)
+
+        def copy_fast():
+            for d_addr, s_addr, nbytes in fast:
+                memmove(d_addr, s_addr, nbytes)
+        return copy_fast
+
+    def copy_any():
+        for d_addr, s_addr, nbytes in fast:
+            memmove(d_addr, s_addr, nbytes)
+        values = dst.values
+        for d0, out, s0, n in slow:
+            src = out.port.values if newest else out.published
+            for j in range(n):
+                values[d0 + j] = src[s0 + j]
+    return copy_any
+
+
+class _Slot:
+    """One instance at run time: its FMU instance, decimation and exchanged buffers.
+
+    Provides the primitives the algorithms combine (:class:`.algorithms.Slot`)."""
+
+    def __init__(self, name: str, inst: FmuInstance, decimation: int, grid: TimeGrid):
         self.name = name
         self.fmu = inst
         self.decimation = decimation
-        self.readers: list[Accessor] = []       #: one per variable type, read after each step
-        self.read_vars: list[Variable] = []     #: concatenation of the readers' variables
-        self.index: dict[str, int] = {}         #: variable name -> position in the value lists
-        self.latest: list = []                  #: values after the most recent step
-        self.current: list = []                 #: values published at the last boundary <= k
-        self.inputs: list[tuple[Accessor, list[tuple["_Slot", int]]]] = []
-        self.real_positions: list[int] = []     #: positions checked for NaN/Inf
+        self.grid = grid
+        self.outputs: list[_Outputs] = []        #: one per FMI type of the variables read
+        self.where: dict[str, tuple[_Outputs, int]] = {}   #: variable -> (buffer, position)
+        self._inputs: list[tuple[Port, Callable, Callable]] = []   #: (port, from published, from newest)
+        self._step: Callable[[float, float], None] | None = None
         self.seconds = 0.0
         self.steps = 0
 
-    def read(self, t_end: float) -> None:
-        t0 = wallclock.perf_counter()
-        values: list = []
-        for acc in self.readers:
-            values.extend(acc.get())
-        self.seconds += wallclock.perf_counter() - t0
-        for p in self.real_positions:
-            v = values[p]
-            if not math.isfinite(v):
-                raise SimulationError(self.name, f"output is {v} (not finite)", t_end,
-                                      variable=self.read_vars[p].name)
-        self.latest = values
+    # -- setup -----------------------------------------------------------------------------
+    def bind_outputs(self, variables: list[Variable]) -> None:
+        for group in _group_by_type(variables):
+            out = _Outputs(self.fmu.port(group))
+            self.outputs.append(out)
+            for v in group:
+                self.where[v.name] = (out, out.index[v.name])
+        self._step = self.fmu.stepper()
 
-    def write_inputs(self, use_latest: bool) -> None:
+    def bind_inputs(self, targets: list[Variable], sources: list[tuple[_Outputs, int]]) -> None:
+        by_type: dict[str, list[int]] = {}
+        for i, v in enumerate(targets):
+            by_type.setdefault(v.type, []).append(i)
+        for positions in by_type.values():
+            port = self.fmu.port([targets[i] for i in positions])
+            src = [sources[i] for i in positions]
+            self._inputs.append((port, _copier(port, src, newest=False), _copier(port, src, newest=True)))
+
+    # -- the primitives ----------------------------------------------------------------------
+    def publish(self, k: int) -> None:
+        for out in self.outputs:
+            out.publish()
+
+    def inputs_from_published(self, k: int) -> None:
         t0 = wallclock.perf_counter()
-        for acc, sources in self.inputs:
-            acc.set([(src.latest if use_latest else src.current)[pos] for src, pos in sources])
+        for port, copy, _ in self._inputs:
+            copy()
+            port.put()
         self.seconds += wallclock.perf_counter() - t0
 
-    def step_from(self, t: float, t_end: float) -> None:
+    def inputs_from_newest(self, k: int) -> None:
         t0 = wallclock.perf_counter()
-        # h as the difference of the two exact grid times: the FMU's t + h lands on the grid
-        self.fmu.do_step(t, t_end - t)
+        for port, _, copy in self._inputs:
+            copy()
+            port.put()
+        self.seconds += wallclock.perf_counter() - t0
+
+    def step(self, k: int) -> None:
+        grid = self.grid
+        t = grid.time(k)
+        h = grid.time(k + self.decimation) - t
+        t0 = wallclock.perf_counter()
+        self._step(t, h)
         self.seconds += wallclock.perf_counter() - t0
         self.steps += 1
+
+    def read(self, k: int) -> None:
+        t0 = wallclock.perf_counter()
+        for out in self.outputs:
+            out.port.get()
+        self.seconds += wallclock.perf_counter() - t0
+        for out in self.outputs:
+            # one sum is finite exactly when every value is (but for an overflow, which
+            # the exact check below lets pass)
+            if out.real and not math.isfinite(sum(out.port.values)):
+                self._check_finite(out, k)
+
+    def _check_finite(self, out: _Outputs, k: int) -> None:
+        for v, x in zip(out.port.variables, out.port.values):
+            if not math.isfinite(x):
+                raise SimulationError(self.name, f"output is {x} (not finite)",
+                                      self.grid.time(k + self.decimation), variable=v.name)
+
+    def newest(self) -> tuple:
+        return tuple(tuple(out.port.values) for out in self.outputs)
 
 
 def _group_by_type(variables: list[Variable]) -> list[list[Variable]]:
@@ -123,53 +244,64 @@ def _group_by_type(variables: list[Variable]) -> list[list[Variable]]:
 
 
 class Execution:
-    """Runs one scenario; always terminates and frees every instance it created."""
+    """Runs one scenario; always terminates and frees every instance it created.
 
-    def __init__(self, scenario: Scenario, progress: bool = False):
+    Parameters
+    ----------
+    scenario : Scenario
+    progress : bool
+        Show a progress bar on a terminal.
+    sinks : callable, optional
+        Called once initialization has succeeded with the recorded :class:`.Columns`;
+        returns the callables that take blocks of rows while the run goes (the result
+        writers' ``rows``). The API opens the output folder and the writers there, so a
+        run refused before that writes nothing.
+    """
+
+    def __init__(self, scenario: Scenario, progress: bool = False,
+                 sinks: Callable[[Columns], list[Callable]] | None = None):
         self.scenario = scenario
         self.progress = progress
+        self.sinks = sinks
         self.slots: dict[str, _Slot] = {}
+        self.grid = TimeGrid(scenario.start, scenario.base_step)
 
     # -- setup -------------------------------------------------------------------------------
-    def _build_slots(self) -> None:
+    def _needed(self) -> dict[str, list[str]]:
+        """Per instance, the variables others read: connection sources, recorded variables,
+        stop conditions and their report."""
         sc = self.scenario
         needed: dict[str, list[str]] = {n: [] for n in sc.instances}
-
-        def need(ref: Ref) -> None:
+        refs = ([c.source for c in sc.connections] + list(sc.record)
+                + [c.ref for c in sc.stop_conditions] + list(sc.stop_report))
+        for ref in refs:
             if ref.variable not in needed[ref.instance]:
                 needed[ref.instance].append(ref.variable)
+        return needed
 
-        for con in sc.connections:
-            need(con.source)
-        for ref in sc.record:
-            need(ref)
-        for cond in sc.stop_conditions:
-            need(cond.ref)
+    def _build_slots(self) -> None:
+        sc = self.scenario
         for name, spec in sc.instances.items():
-            inst = FmuInstance(spec.fmu, name)
-            slot = _Slot(name, inst, spec.decimation)
-            for group in _group_by_type([spec.variables[v] for v in needed[name]]):
-                slot.readers.append(inst.accessor(group))
-                slot.read_vars.extend(group)
-            slot.index = {v.name: i for i, v in enumerate(slot.read_vars)}
-            slot.real_positions = [i for i, v in enumerate(slot.read_vars) if v.kind == "real"]
-            self.slots[name] = slot
+            self.slots[name] = _Slot(name, FmuInstance(spec.fmu, name), spec.decimation, self.grid)
+
+    def _bind(self) -> None:
+        sc = self.scenario
+        needed = self._needed()
+        for name, slot in self.slots.items():
+            variables = sc.instances[name].variables
+            slot.bind_outputs([variables[v] for v in needed[name]])
         for name, slot in self.slots.items():
             incoming = [c for c in sc.connections if c.target.instance == name]
-            by_type: dict[str, list] = {}
-            for con in incoming:
-                by_type.setdefault(con.target_var.type, []).append(con)
-            for cons in by_type.values():
-                acc = slot.fmu.accessor([c.target_var for c in cons])
-                sources = [(self.slots[c.source.instance],
-                            self.slots[c.source.instance].index[c.source.variable]) for c in cons]
-                slot.inputs.append((acc, sources))
+            if incoming:
+                slot.bind_inputs([c.target_var for c in incoming],
+                                 [self.slots[c.source.instance].where[c.source.variable] for c in incoming])
 
     def _initialize(self) -> None:
         sc = self.scenario
         start, stop = float(sc.start), float(sc.stop)
         for slot in self.slots.values():
             slot.fmu.instantiate()
+        self._bind()
         for name, slot in self.slots.items():
             spec = sc.instances[name]
             values = dict(spec.parameters)
@@ -184,27 +316,26 @@ class Execution:
         for slot in self.slots.values():
             slot.fmu.exit_initialization()
         for slot in self.slots.values():
-            slot.read(start)
-            slot.current = slot.latest
+            slot.read(-slot.decimation)   # the values at t_0
+            slot.publish(0)
 
     def _propagate_initial_values(self) -> None:
         """Outputs to inputs in dependency order until nothing changes (bounded)."""
-        start = float(self.scenario.start)
         order = self._topological_order()
         for name in order:
-            self.slots[name].read(start)
+            self.slots[name].read(-self.slots[name].decimation)
         previous = None
         for _ in range(len(order) + 1):
             for name in order:
                 slot = self.slots[name]
-                slot.write_inputs(use_latest=True)
-                slot.read(start)
-            snapshot = [tuple(self.slots[n].latest) for n in order]
+                slot.inputs_from_newest(0)
+                slot.read(-slot.decimation)
+            snapshot = [self.slots[n].newest() for n in order]
             if snapshot == previous:
                 return
             previous = snapshot
         raise SimulationError(", ".join(order), "initial values did not settle: the connections "
-                              "form an algebraic loop that does not converge", start)
+                              "form an algebraic loop that does not converge", float(self.scenario.start))
 
     def _topological_order(self) -> list[str]:
         sc = self.scenario
@@ -226,6 +357,67 @@ class Execution:
             visit(n)
         return order
 
+    # -- the schedule ----------------------------------------------------------------------
+    def _recorder(self, sinks: list[Callable]) -> Recorder:
+        sc = self.scenario
+        by_buffer: dict[int, tuple] = {}
+        for col, ref in enumerate(sc.record):
+            out, pos = self.slots[ref.instance].where[ref.variable]
+            view, positions, columns = by_buffer.setdefault(
+                id(out), (np.ctypeslib.as_array(out.published), [], []))
+            positions.append(pos)
+            columns.append(col)
+        return Recorder(list(by_buffer.values()), len(sc.record), self.grid, sinks)
+
+    def _stop_conditions(self, recorder: Recorder) -> dict[str, StopConditions]:
+        sc = self.scenario
+
+        def at(ref: Ref):
+            out, pos = self.slots[ref.instance].where[ref.variable]
+            return out.published, pos
+
+        report = [(str(r), *at(r)) for r in sc.stop_report]
+
+        def record_stop_row(k: int) -> None:
+            if recorder.last_tick != k:
+                recorder.sample(k)
+
+        by_instance: dict[str, list] = {}
+        for cond in sc.stop_conditions:
+            by_instance.setdefault(cond.ref.instance, []).append((cond, *at(cond.ref)))
+        return {name: StopConditions(checks, report, self.grid, record_stop_row)
+                for name, checks in by_instance.items()}
+
+    def _schedule(self, recorder: Recorder, conditions: dict[str, StopConditions]):
+        """``phase(k) -> operations of tick k``: the algorithm's operations for the due
+        instances, after publishing, recording and the stop conditions."""
+        sc = self.scenario
+        algorithm = ALGORITHMS[sc.algorithm](sc.order)
+        order = sc.order if algorithm.uses_order else list(self.slots)
+        slots = [self.slots[n] for n in order]
+        rec = sc.record_decimation
+        period = math.lcm(rec, *(s.decimation for s in slots))
+        cache: dict[tuple, tuple] = {}
+
+        def operations(due_mask: tuple, recording: bool) -> tuple:
+            key = (due_mask, recording)
+            if key not in cache:
+                due = [s for s, d in zip(slots, due_mask) if d]
+                ops: list = [s.publish for s in due]
+                if recording:
+                    ops.append(recorder.sample)
+                ops += [conditions[s.name].check for s in due if s.name in conditions]
+                cache[key] = (tuple(ops), tuple(algorithm.operations(due)))
+            return cache[key]
+
+        def at_tick(k: int) -> tuple:
+            return operations(tuple(k % s.decimation == 0 for s in slots), k % rec == 0)
+
+        if period <= MAX_TABULATED_PERIOD:
+            table = [at_tick(p) for p in range(period)]
+            return lambda k: table[k % period]
+        return at_tick
+
     # -- run ---------------------------------------------------------------------------------
     def run(self) -> RunOutcome:
         sc = self.scenario
@@ -233,13 +425,13 @@ class Execution:
         wall0 = wallclock.perf_counter()
         names = [str(r) for r in sc.record]
         kinds = [sc.variable(r).kind for r in sc.record]
-        n_ticks = sc.n_ticks
-        rec_dec = sc.record_decimation
-        rows = n_ticks // rec_dec + 2
-        data = np.empty((rows, 1 + len(names)))
-        n_rows = 0
+        columns = Columns(tuple(names), tuple(kinds))
         error: Exception | None = None
         k = 0
+        spool_dir = tempfile.TemporaryDirectory(prefix="ves_rows_")
+        spool = RowSpool(Path(spool_dir.name) / "rows.f64", 1 + len(names))
+        recorder = None
+        progress = None
         try:
             self._build_slots()
             try:
@@ -247,94 +439,44 @@ class Execution:
             except SimulationError as exc:
                 raise InitializationError(exc.instance, exc.detail, exc.time, exc.variable) from None
             stats.initialization = wallclock.perf_counter() - wall0
-            record_refs = [(self.slots[r.instance], self.slots[r.instance].index[r.variable])
-                           for r in sc.record]
-            conditions = [(c, self.slots[c.ref.instance], self.slots[c.ref.instance].index[c.ref.variable])
-                          for c in sc.stop_conditions]
-            order = sc.order if sc.algorithm == "gauss-seidel" else list(self.slots)
-            slots = [self.slots[n] for n in order]
-            gauss_seidel = sc.algorithm == "gauss-seidel"
-            start, base = sc.start, sc.base_step
-            bar = _progress_bar(n_ticks, float(sc.stop - sc.start)) if self.progress else None
-
-            def time_at(tick: int) -> float:
-                return float(start + tick * base)
-
-            def record(tick: int) -> None:
-                nonlocal n_rows
-                row = data[n_rows]
-                row[0] = time_at(tick)
-                row[1:] = [slot.current[p] for slot, p in record_refs]
-                n_rows += 1
-
-            def check_conditions(tick: int, published: set) -> None:
-                for cond, slot, pos in conditions:
-                    if slot.name in published and cond.holds(slot.current[pos]):
-                        report = {}
-                        for r in sc.stop_report:
-                            s = self.slots[r.instance]
-                            report[str(r)] = _plain(s.current[s.index[r.variable]])
-                        raise StopConditionMet(cond.text, time_at(tick), report)
-
-            recorded_last = -1
+            sinks = [spool.append] + (self.sinks(columns) if self.sinks is not None else [])
+            recorder = self._recorder(sinks)
+            phase = self._schedule(recorder, self._stop_conditions(recorder))
+            n_ticks = sc.n_ticks
+            if self.progress:
+                progress = Progress(n_ticks, float(sc.stop - sc.start))
+            chunk = max(1, min(n_ticks, 2900))   # progress (and nothing else) between chunks
             try:
-                while True:
-                    due = [s for s in slots if k % s.decimation == 0]
-                    for s in due:
-                        s.current = s.latest
-                    if k % rec_dec == 0:
-                        record(k)
-                        recorded_last = k
-                    check_conditions(k, {s.name for s in due})
-                    if k == n_ticks:
-                        break
-                    t = time_at(k)
-                    if gauss_seidel:
-                        for s in due:
-                            s.write_inputs(use_latest=True)
-                            s.step_from(t, time_at(k + s.decimation))
-                            s.read(time_at(k + s.decimation))
-                    else:
-                        for s in due:
-                            s.write_inputs(use_latest=False)
-                        for s in due:
-                            s.step_from(t, time_at(k + s.decimation))
-                        for s in due:
-                            s.read(time_at(k + s.decimation))
-                    k += 1
-                    if bar is not None and k % 29 == 0:
-                        bar.update(29)
-            except StopConditionMet:
-                if recorded_last != k:
-                    record(k)
-                raise
+                while k < n_ticks:
+                    end = min(n_ticks, k + chunk)
+                    for k in range(k, end):
+                        before, steps = phase(k)
+                        for op in before:
+                            op(k)
+                        for op in steps:
+                            op(k)
+                    k = end
+                    if progress is not None:
+                        progress.update(k)
+                for op in phase(k)[0]:      # the last tick publishes and records; no step
+                    op(k)
             finally:
-                if bar is not None:
-                    bar.close()
+                recorder.flush()
         except (SimulationError, StopConditionMet) as exc:
             error = exc
         finally:
+            if progress is not None:
+                progress.close()
             for slot in self.slots.values():
                 slot.fmu.close()
         stats.wall = wallclock.perf_counter() - wall0
         stats.inside_fmus = {n: s.seconds for n, s in self.slots.items()}
         stats.steps = {n: s.steps for n, s in self.slots.items()}
-        end_time = float(sc.start + k * sc.base_step)
-        return RunOutcome(names=names, kinds=kinds, data=data[:n_rows].copy(), stats=stats,
-                          error=error, end_time=end_time)
-
-
-def _plain(value):
-    if isinstance(value, float) and value.is_integer():
-        return int(value)
-    return value
-
-
-def _progress_bar(n_ticks: int, duration: float):
-    """A tqdm bar on a terminal, shown only if the run lasts longer than a second."""
-    import sys
-    if not sys.stderr.isatty():
-        return None
-    from tqdm import tqdm
-    return tqdm(total=n_ticks, delay=1.0, unit="tick", leave=False,
-                desc=f"simulating {duration:g} s", file=sys.stderr)
+        data = spool.data()
+        if not isinstance(data, np.memmap):
+            spool_dir.cleanup()
+        else:   # the memory map keeps the file; the folder goes with the outcome
+            import weakref
+            weakref.finalize(data, spool_dir.cleanup)
+        return RunOutcome(names=names, kinds=kinds, data=data, stats=stats, error=error,
+                          end_time=self.grid.time(k))

@@ -247,19 +247,57 @@ class FmuInstance:
         except Exception as exc:
             self.log.warning("[%s] freeInstance failed: %s", self.name, exc)
 
-    # -- values --------------------------------------------------------------------------
-    def accessor(self, variables: list[Variable]) -> "Accessor":
-        """A reusable reader/writer for a fixed list of variables of one kind."""
-        return Accessor(self, variables)
+    # -- the per-tick path ---------------------------------------------------------------
+    def port(self, variables: list[Variable]) -> "Port":
+        """A bound buffer for a fixed list of same-typed variables (after instantiation)."""
+        port = Port(self, variables)
+        port.bind()
+        return port
 
+    def stepper(self):
+        """``step(t, h)``: fmi2DoStep / fmi3DoStep through the raw function pointer (after
+        instantiation). A status above warning, or an FMI 3.0 FMU asking to terminate or
+        returning early, raises ``SimulationError``."""
+        slave = self._slave
+        comp = slave.component
+        if self.fmu.fmi_version == "2.0":
+            raw = slave._functions["fmi2DoStep"]
+
+            def step(t: float, h: float) -> None:
+                status = raw(comp, t, h, 1)
+                if status > 1:
+                    self.failed("fmi2DoStep", status, "step", t)
+                self.time = t + h
+            return step
+        raw = slave._functions["fmi3DoStep"]
+        event, terminate, early = ctypes.c_bool(), ctypes.c_bool(), ctypes.c_bool()
+        last = ctypes.c_double()
+        refs = (ctypes.byref(event), ctypes.byref(terminate), ctypes.byref(early), ctypes.byref(last))
+
+        def step3(t: float, h: float) -> None:
+            status = raw(comp, t, h, True, *refs)
+            if status > 1:
+                self.failed("fmi3DoStep", status, "step", t)
+            if terminate.value or early.value:
+                raise SimulationError(self.name, "the FMU ended the step early "
+                                      "(terminateSimulation or earlyReturn)", t)
+            self.time = t + h
+        return step3
+
+    def failed(self, function: str, status: int, what: str, t: float | None = None):
+        """Raise the ``SimulationError`` of a failed raw call (as the guard does for fmpy's)."""
+        with self._guard(what, self.time if t is None else t, keep_messages=True):
+            raise FMICallException(function=function, status=status)
+
+    # -- values (lists; initialization and tools, not the per-tick path) -----------------
     def get(self, variables: list[Variable]) -> list:
         """Values of ``variables`` (any mix of kinds), in order."""
-        return _by_kind(variables, lambda group: Accessor(self, group).get())
+        return _by_kind(variables, lambda group: self.port(group).read())
 
     def set(self, variables: list[Variable], values: list) -> None:
         """Set ``variables`` (any mix of kinds) to ``values``."""
         lookup = dict(zip((v.name for v in variables), values))
-        _by_kind(variables, lambda group: Accessor(self, group).set([lookup[v.name] for v in group]))
+        _by_kind(variables, lambda group: self.port(group).write([lookup[v.name] for v in group]))
 
     def _typed(self, op: str, variables: list[Variable], values: list | None = None):
         """Get/set through fmpy's typed helpers (getInteger, setBoolean, getInt32, ...)."""
@@ -285,8 +323,8 @@ class FmuInstance:
         return None
 
     # -- errors and logging ----------------------------------------------------------------
-    def _guard(self, what: str, t: float | None = None):
-        return _Guard(self, what, t)
+    def _guard(self, what: str, t: float | None = None, keep_messages: bool = False):
+        return _Guard(self, what, t, keep_messages)
 
     def _on_log2(self, env, instance_name, status, category, message):
         # fmpy's native logger proxy (it formats the printf arguments) keeps one callback
@@ -311,11 +349,12 @@ class FmuInstance:
 class _Guard:
     """Turns every failure inside an FMI call into one ``SimulationError``."""
 
-    def __init__(self, inst: FmuInstance, what: str, t: float | None):
-        self.inst, self.what, self.t = inst, what, t
+    def __init__(self, inst: FmuInstance, what: str, t: float | None, keep_messages: bool = False):
+        self.inst, self.what, self.t, self.keep = inst, what, t, keep_messages
 
     def __enter__(self):
-        self.inst.last_messages = []
+        if not self.keep:   # a raw call already failed: its messages are the ones to show
+            self.inst.last_messages = []
         return self
 
     def __exit__(self, exc_type, exc, tb):
@@ -345,50 +384,106 @@ def _by_kind(variables: list[Variable], fn) -> list:
     return out
 
 
-class Accessor:
-    """Get/set a fixed list of same-typed variables of one instance.
+#: FMI type -> (ctypes element type, FMI function name suffix), per FMI version. Strings
+#: are not here: they go through fmpy's helpers (no buffer of fixed width holds them).
+_C_TYPES = {
+    "2.0": {"Real": (ctypes.c_double, "Real"), "Integer": (ctypes.c_int, "Integer"),
+            "Enumeration": (ctypes.c_int, "Integer"), "Boolean": (ctypes.c_int, "Boolean")},
+    "3.0": {"Float64": (ctypes.c_double, "Float64"), "Float32": (ctypes.c_float, "Float32"),
+            "Int8": (ctypes.c_int8, "Int8"), "UInt8": (ctypes.c_uint8, "UInt8"),
+            "Int16": (ctypes.c_int16, "Int16"), "UInt16": (ctypes.c_uint16, "UInt16"),
+            "Int32": (ctypes.c_int32, "Int32"), "UInt32": (ctypes.c_uint32, "UInt32"),
+            "Int64": (ctypes.c_int64, "Int64"), "UInt64": (ctypes.c_uint64, "UInt64"),
+            "Enumeration": (ctypes.c_int64, "Int64"), "Boolean": (ctypes.c_bool, "Boolean")},
+}
 
-    Float64/Real lists use preallocated ctypes arrays and the raw FMI call, because the
-    master does this for every instance at every tick (thousands of times per simulated
-    second); other types go through fmpy's typed helpers.
+
+class Port:
+    """A fixed list of same-typed variables of one instance, bound once to a buffer.
+
+    ``values`` is a ctypes array the master reads and writes in place; ``get()`` fills it
+    from the FMU and ``put()`` sends it, each one raw FMI call through the function
+    pointer fmpy loaded (fmpy's Python wrappers cost more than the call at 2900 steps per
+    simulated second). Strings, which no fixed-width buffer holds, go through fmpy's
+    typed helpers and live in a Python list. A status above warning raises the
+    instance's ``SimulationError`` (with the FMU's last log messages).
     """
 
-    def __init__(self, inst: FmuInstance, variables: list[Variable]):
-        if variables and any(v.type != variables[0].type for v in variables):
-            raise ValueError("an Accessor needs variables of one type")
+    def __init__(self, inst: "FmuInstance", variables: list[Variable]):
+        if not variables or any(v.type != variables[0].type for v in variables):
+            raise ValueError("a Port needs one or more variables of one type")
         self.inst = inst
         self.variables = list(variables)
         self.n = len(self.variables)
-        self.fast = bool(self.variables) and self.variables[0].type in ("Real", "Float64")
-        if self.fast:
-            self._vrs = (ctypes.c_uint * self.n)(*(v.vr for v in self.variables))
-            self._values = (ctypes.c_double * self.n)()
+        self.kind = self.variables[0].kind
+        ctype_and_name = _C_TYPES[inst.fmu.fmi_version].get(self.variables[0].type)
+        self.native = ctype_and_name is not None
+        if self.native:
+            self.ctype, suffix = ctype_and_name
+            self.values = (self.ctype * self.n)()
+            self.vrs = (ctypes.c_uint * self.n)(*(v.vr for v in self.variables))
+            prefix = "fmi2" if inst.fmu.fmi_version == "2.0" else "fmi3"
+            self._get_name, self._set_name = f"{prefix}Get{suffix}", f"{prefix}Set{suffix}"
+        else:
+            self.ctype = None
+            self.values = [""] * self.n
 
-    def get(self) -> list:
-        if not self.n:
-            return []
-        inst = self.inst
-        with inst._guard("get values", inst.time):
-            if self.fast:
-                slave = inst._slave
-                if inst.fmu.fmi_version == "2.0":
-                    slave.fmi2GetReal(slave.component, self._vrs, self.n, self._values)
-                else:
-                    slave.fmi3GetFloat64(slave.component, self._vrs, self.n, self._values, self.n)
-                return self._values[:]
-            return inst._typed("get", self.variables)
-
-    def set(self, values) -> None:
-        if not self.n:
+    def bind(self) -> None:
+        """Look up the raw functions (after instantiation) and build the bound calls."""
+        if not self.native:
             return
-        inst = self.inst
-        with inst._guard("set values", inst.time):
-            if self.fast:
-                self._values[:] = [float(v) for v in values]
-                slave = inst._slave
-                if inst.fmu.fmi_version == "2.0":
-                    slave.fmi2SetReal(slave.component, self._vrs, self.n, self._values)
-                else:
-                    slave.fmi3SetFloat64(slave.component, self._vrs, self.n, self._values, self.n)
-                return
-            inst._typed("set", self.variables, values)
+        inst, n, vrs, values = self.inst, self.n, self.vrs, self.values
+        slave = inst._slave
+        comp = slave.component
+        raw_get, raw_set = slave._functions[self._get_name], slave._functions[self._set_name]
+        get_name, set_name = self._get_name, self._set_name
+        if inst.fmu.fmi_version == "2.0":
+            def get():
+                status = raw_get(comp, vrs, n, values)
+                if status > 1:
+                    inst.failed(get_name, status, "get values")
+
+            def put():
+                status = raw_set(comp, vrs, n, values)
+                if status > 1:
+                    inst.failed(set_name, status, "set values")
+        else:
+            def get():
+                status = raw_get(comp, vrs, n, values, n)
+                if status > 1:
+                    inst.failed(get_name, status, "get values")
+
+            def put():
+                status = raw_set(comp, vrs, n, values, n)
+                if status > 1:
+                    inst.failed(set_name, status, "set values")
+        self.get, self.put = get, put
+
+    def get(self) -> None:
+        with self.inst._guard("get values", self.inst.time):
+            self.values = self.inst._typed("get", self.variables)
+
+    def put(self) -> None:
+        with self.inst._guard("set values", self.inst.time):
+            self.inst._typed("set", self.variables, self.values)
+
+    # -- list access (initialization, tests; not the per-tick path) --------------------------
+    def read(self) -> list:
+        """Get and return the values as Python numbers (floats for numeric kinds)."""
+        self.get()
+        if not self.native:
+            return list(self.values)
+        return [float(v) for v in self.values]
+
+    def write(self, values) -> None:
+        """Set the variables to ``values`` (converted to the FMI type)."""
+        if self.native:
+            if self.kind == "boolean":
+                self.values[:] = [bool(v) for v in values]
+            elif self.kind == "integer":
+                self.values[:] = [int(v) for v in values]
+            else:
+                self.values[:] = [float(v) for v in values]
+        else:
+            self.values = [str(v) for v in values]
+        self.put()

@@ -1,10 +1,9 @@
-"""Result files: CSV, MATLAB .mat, the run manifest, and the scenario's plots."""
+"""The run manifest, the scenario's plots and summaries (the row files: :mod:`.writers`)."""
 from __future__ import annotations
 
 import hashlib
 import json
 import platform
-import re
 import sys
 from importlib import metadata
 from pathlib import Path
@@ -17,51 +16,6 @@ from .timebase import format_time
 _PACKAGES = ("ves-cosim", "numpy", "scipy", "fmpy", "pythonfmu", "pythonfmu3", "matplotlib", "libcosimpy")
 
 
-def write_csv(path: Path, results: np.ndarray) -> None:
-    """``time`` then one column per ``instance.variable``; reals at full precision
-    (17 significant digits round-trip exactly), integers and Booleans (0/1) as integers."""
-    names = results.dtype.names
-    header = ",".join(f'"{n}"' for n in names)
-    fmt = ["%.17g" if results.dtype[n].kind == "f" else "%d" for n in names]
-    table = np.column_stack([results[n].astype(float if results.dtype[n].kind == "f" else np.int64)
-                             for n in names]) if len(results) else np.empty((0, len(names)))
-    with open(path, "w", encoding="utf-8") as f:
-        f.write(header + "\n")
-        if len(results):
-            np.savetxt(f, table, fmt=fmt, delimiter=",")
-
-
-def matlab_name(name: str) -> str:
-    """A valid MATLAB identifier for a variable name: 'leg.command[3]' -> 'leg_command_3'."""
-    text = re.sub(r"\[(\d+)\]", r"_\1", name)
-    text = re.sub(r"[^0-9A-Za-z_]", "_", text).strip("_")
-    if not text or not text[0].isalpha():
-        text = "v_" + text
-    return text[:63]
-
-
-def write_mat(path: Path, results: np.ndarray) -> None:
-    """MATLAB file with ``time``, ``names`` (cell array of the full names), ``values`` (one
-    column per name), and one struct per instance whose fields are its variables
-    (``actuators.platform_pose_3``)."""
-    from scipy.io import savemat
-    names = [n for n in results.dtype.names if n != "time"]
-    content: dict[str, object] = {
-        "time": results["time"].astype(float),
-        "names": np.array(names, dtype=object),
-        "values": np.column_stack([results[n].astype(float) for n in names]) if names else np.empty((len(results), 0)),
-    }
-    structs: dict[str, dict] = {}
-    for n in names:
-        instance, variable = n.split(".", 1)
-        structs.setdefault(matlab_name(instance), {})[matlab_name(variable)] = results[n].astype(float)
-    for key, fields in structs.items():
-        if key in content:
-            key = f"{key}_"
-        content[key] = fields
-    savemat(str(path), content, long_field_names=True, do_compression=True)
-
-
 def package_versions() -> dict[str, str]:
     versions = {"python": sys.version.split()[0]}
     for p in _PACKAGES:
@@ -72,9 +26,10 @@ def package_versions() -> dict[str, str]:
     return versions
 
 
-def manifest(scenario: Scenario, outcome, files: list[str], status: str, message: str) -> dict:
-    """Everything needed to reproduce or audit a run."""
-    return {
+def manifest(scenario: Scenario, status: str, message: str, files: list[str], outcome=None) -> dict:
+    """Everything needed to reproduce or audit a run; ``outcome`` None while it runs."""
+    stats = outcome.stats if outcome is not None else None
+    content = {
         "scenario": {
             "name": scenario.name,
             "path": str(scenario.path),
@@ -85,13 +40,15 @@ def manifest(scenario: Scenario, outcome, files: list[str], status: str, message
         "message": message,
         "start_time": float(scenario.start),
         "stop_time": float(scenario.stop),
-        "end_time": outcome.end_time,
+        "end_time": outcome.end_time if outcome is not None else None,
         "base_step": format_time(scenario.base_step),
         "algorithm": scenario.algorithm,
         "order": scenario.order,
         "seed": scenario.seed,
         "record_interval": format_time(scenario.record_interval),
         "units": {str(r): scenario.variable(r).unit or "" for r in scenario.record},
+        "shared_parameters": {s.name: {"value": s.value, "bound_to": [str(r) for r in s.targets]}
+                              for s in scenario.shared},
         "instances": {
             name: {
                 "component": inst.component,
@@ -102,41 +59,48 @@ def manifest(scenario: Scenario, outcome, files: list[str], status: str, message
                 "step": format_time(inst.step),
                 "decimation": inst.decimation,
                 "parameters": inst.parameters,
-                "steps_taken": outcome.stats.steps.get(name, 0),
-                "wall_time_inside_s": round(outcome.stats.inside_fmus.get(name, 0.0), 6),
+                "steps_taken": stats.steps.get(name, 0) if stats else 0,
+                "wall_time_inside_s": round(stats.inside_fmus.get(name, 0.0), 6) if stats else 0.0,
             }
             for name, inst in scenario.instances.items()
         },
         "packages": package_versions(),
         "machine": {"platform": platform.platform(), "processor": platform.machine(),
                     "python_implementation": platform.python_implementation()},
-        "wall_time_s": round(outcome.stats.wall, 6),
-        "initialization_s": round(outcome.stats.initialization, 6),
-        "rows": int(len(outcome.data)),
-        "summary": summary(outcome.structured(), [str(r) for r in scenario.summarize]) if len(outcome.data) else {},
+        "wall_time_s": round(stats.wall, 6) if stats else None,
+        "initialization_s": round(stats.initialization, 6) if stats else None,
+        "rows": int(len(outcome.data)) if outcome is not None else 0,
+        "summary": (summary(outcome.data, outcome.names, [str(r) for r in scenario.summarize])
+                    if outcome is not None and len(outcome.data) else {}),
         "files": files,
     }
+    return content
 
 
 def write_manifest(path: Path, content: dict) -> None:
-    path.write_text(json.dumps(content, indent=2, default=str) + "\n", encoding="utf-8")
+    """Write through a temporary file and a rename: a reader (or a kill) never sees half."""
+    tmp = path.with_name(f".{path.name}.partial")
+    tmp.write_text(json.dumps(content, indent=2, default=str) + "\n", encoding="utf-8")
+    tmp.replace(path)
 
 
-def write_plots(out_dir: Path, scenario: Scenario, results: np.ndarray) -> list[str]:
-    """One PNG per ``[[plots]]`` entry; returns the file names written."""
-    if not scenario.plots or len(results) == 0:
+def write_plots(out_dir: Path, scenario: Scenario, data: np.ndarray, names: list[str]) -> list[str]:
+    """One PNG per ``[[plots]]`` entry from the recorded rows ``data`` (time first, then
+    ``names``); returns the file names written."""
+    if not scenario.plots or len(data) == 0:
         return []
+    column = {n: j for j, n in enumerate(names, start=1)}
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     written = []
-    t = results["time"]
+    t = data[:, 0]
     for plot in scenario.plots:
         fig, ax = plt.subplots(figsize=(7.5, 4.2), layout="constrained")
         for ref, label in zip(plot.signals, plot.labels):
-            ax.plot(t, results[str(ref)].astype(float) * plot.scale, label=label)
+            ax.plot(t, data[:, column[str(ref)]] * plot.scale, label=label)
         if plot.difference is not None:
-            a, b = (results[str(r)].astype(float) for r in plot.difference)
+            a, b = (data[:, column[str(r)]] for r in plot.difference)
             ax.plot(t, (a - b) * plot.scale, label=f"{plot.difference[0]} - {plot.difference[1]}")
         ax.set_title(plot.title)
         ax.set_xlabel(plot.xlabel)
@@ -149,11 +113,13 @@ def write_plots(out_dir: Path, scenario: Scenario, results: np.ndarray) -> list[
     return written
 
 
-def summary(results: np.ndarray, names: list[str]) -> dict[str, dict[str, float]]:
-    """Per variable: mean, min, max, peak |x| and RMS over the recorded samples."""
+def summary(data: np.ndarray, columns: list[str], names: list[str]) -> dict[str, dict[str, float]]:
+    """Per variable of ``names``: mean, min, max, peak |x| and RMS over the recorded rows
+    ``data`` (time first, then ``columns``)."""
     out = {}
+    index = {n: j for j, n in enumerate(columns, start=1)}
     for n in names:
-        x = results[n].astype(float)
+        x = np.asarray(data[:, index[n]], dtype=float)
         out[n] = {"mean": float(np.mean(x)), "min": float(np.min(x)), "max": float(np.max(x)),
                   "peak": float(np.max(np.abs(x))), "rms": float(np.sqrt(np.mean(x * x)))}
     return out

@@ -12,12 +12,14 @@ import tomllib
 from dataclasses import dataclass, field
 from fractions import Fraction
 from pathlib import Path
+from .algorithms import ALGORITHMS
 from .conditions import Condition, parse_condition
 from .errors import Problem, ScenarioError
 from .fmi import FmuFile, Variable
 from .names import Ref, expand, split_instance, suggest
 from .resolver import ComponentResolver, domain_problems
 from .timebase import MAX_TICKS_PER_STEP, format_time, fraction_gcd, parse_time, ticks
+from .writers import WRITERS
 
 _TOP_KEYS = {"simulation", "parameters", "instances", "connections", "record", "output", "plots"}
 _SHARED_KEYS = {"value", "bind", "description"}
@@ -27,8 +29,6 @@ _INSTANCE_KEYS = {"component", "fmu", "fmi", "step", "parameters", "start"}
 _RECORD_KEYS = {"interval", "variables", "summarize"}
 _OUTPUT_KEYS = {"formats", "directory"}
 _PLOT_KEYS = {"file", "title", "ylabel", "signals", "labels", "difference", "scale", "xlabel"}
-_ALGORITHMS = ("jacobi", "gauss-seidel")
-_FORMATS = ("csv", "mat")
 
 
 @dataclass
@@ -161,8 +161,9 @@ def load_scenario(path: str | Path, components: ComponentResolver | None = None)
     if start is not None and stop is not None and stop <= start:
         c.add("simulation.stop", f"must be later than simulation.start ({format_time(start)} s)")
     algorithm = sim.get("algorithm", "jacobi")
-    if algorithm not in _ALGORITHMS:
-        c.add("simulation.algorithm", f"'{algorithm}' is not one of {', '.join(_ALGORITHMS)}")
+    if algorithm not in ALGORITHMS:
+        c.add("simulation.algorithm", f"'{algorithm}' is not one of {', '.join(ALGORITHMS)}")
+        algorithm = "jacobi"
     seed = sim.get("seed", 0)
     if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
         c.add("simulation.seed", f"must be a non-negative integer, got {seed!r}")
@@ -179,11 +180,12 @@ def load_scenario(path: str | Path, components: ComponentResolver | None = None)
     for i, name in enumerate(order):
         if name not in instances and name not in c.broken_instances:
             c.add(f"simulation.order[{i}]", f"unknown instance '{name}'" + suggest(name, instances))
-    if algorithm == "gauss-seidel":
+    if ALGORITHMS[algorithm].uses_order:
         missing = [n for n in instances if n not in order]
         order = list(order) + missing  # instances not named step after the named ones, in file order
     elif order:
-        c.add("simulation.order", "only used with algorithm = \"gauss-seidel\"")
+        users = [n for n, cls in ALGORITHMS.items() if cls.uses_order]
+        c.add("simulation.order", "only used with algorithm = " + " or ".join(f'"{n}"' for n in users))
 
     for key, label in (("start", "simulation.start"), ("stop", "simulation.stop")):
         value = {"start": start, "stop": stop}[key]
@@ -599,10 +601,10 @@ def _stop_conditions(c: _Collector, sim: dict, instances: dict[str, Instance]) -
 def _output(c: _Collector, data: dict) -> tuple[list[str], str | None]:
     table = _table(c, data, "output")
     c.unknown_keys(table, _OUTPUT_KEYS, "output")
-    formats = _str_list(c, table, "formats", "output.formats") if "formats" in table else list(_FORMATS)
+    formats = _str_list(c, table, "formats", "output.formats") if "formats" in table else list(WRITERS)
     for f in formats:
-        if f not in _FORMATS:
-            c.add("output.formats", f"unknown format '{f}'; choose from {', '.join(_FORMATS)}")
+        if f not in WRITERS:
+            c.add("output.formats", f"unknown format '{f}'; choose from {', '.join(WRITERS)}")
     directory = table.get("directory")
     if directory is not None and not isinstance(directory, str):
         c.add("output.directory", "must be a string")

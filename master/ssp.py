@@ -119,7 +119,7 @@ from .fmi import FmuFile, Variable
 from .names import suggest
 from .resolver import ComponentResolver
 from .scenario import Scenario, load_scenario
-from .timebase import format_time
+from .timebase import format_time, rational
 
 SSD_NS = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 SSC_NS = "http://ssp-standard.org/SSP1/SystemStructureCommon"
@@ -436,18 +436,6 @@ def _add(z: zipfile.ZipFile, name: str, data: bytes, compression: int) -> None:
 
 
 # -- loading --------------------------------------------------------------------------------
-
-def rational(text: str | float) -> Fraction:
-    """A time given as a double, as the simplest fraction that rounds to the same double
-    ('0.0003448275862068965' -> 1/2900, '0.01' -> 1/100); else the decimal as written."""
-    x = float(text)
-    exact = Fraction(x)
-    for k in range(1, 10):
-        f = exact.limit_denominator(10 ** k)
-        if float(f) == x:
-            return f
-    return Fraction(str(text).strip()) if isinstance(text, str) else Fraction(repr(x))
-
 
 def _time_text(value: Fraction) -> str:
     return str(value.numerator) if value.denominator == 1 else f"{value.numerator}/{value.denominator}"

@@ -65,3 +65,34 @@ def format_time(value: Fraction) -> str:
     if den == 1:
         return format(value.numerator / value.denominator, ".15g")
     return f"{value.numerator}/{value.denominator}"
+
+
+def rational(text: str | float) -> Fraction:
+    """A time given as a double, as the simplest fraction that rounds to the same double
+    ('0.0003448275862068965' -> 1/2900, '0.01' -> 1/100); else the decimal as written.
+    For step sizes that other tools (SSP, libcosim, default experiments) store as doubles."""
+    x = float(text)
+    exact = Fraction(x)
+    for k in range(1, 10):
+        f = exact.limit_denominator(10 ** k)
+        if float(f) == x:
+            return f
+    return Fraction(str(text).strip()) if isinstance(text, str) else Fraction(repr(x))
+
+
+class TimeGrid:
+    """Times of the ticks of a run: ``t_k = start + k * base`` as the nearest double.
+
+    Both are held over one integer denominator, so ``t_k = (a + k * b) / q`` is one exact
+    integer computation and one correctly rounded division per tick (Python's int / int),
+    never an accumulated sum and no Fraction arithmetic in the loop.
+    """
+
+    def __init__(self, start: Fraction, base: Fraction):
+        q = math.lcm(start.denominator, base.denominator)
+        self.a = start.numerator * (q // start.denominator)
+        self.b = base.numerator * (q // base.denominator)
+        self.q = q
+
+    def time(self, k: int) -> float:
+        return (self.a + k * self.b) / self.q

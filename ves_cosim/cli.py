@@ -41,7 +41,7 @@ def _cmd_run(args) -> int:
         from master.results import summary, summary_table
         names = [str(r) for r in scenario.summarize]
         units = {str(r): scenario.variable(r).unit or "" for r in scenario.summarize}
-        print(summary_table(summary(result.results, names), units))
+        print(summary_table(summary(result.outcome.data, result.outcome.names, names), units))
     if not args.quiet:
         sim = float(scenario.stop - scenario.start)
         print(f"{scenario.name}: {sim:g} s simulated in {stats.wall:.2f} s wall "

@@ -107,13 +107,13 @@ def drive(path, parameters: dict, start_command=None, schedule: dict | None = No
         inst.set(commands, [float(c) for c in start_command])
         inst.enter_initialization(0.0, n_ticks * TICK)
         inst.exit_initialization()
-        reader, writer = inst.accessor(outputs), inst.accessor(commands)
-        rows.append(reader.get())
+        reader, writer = inst.port(outputs), inst.port(commands)
+        rows.append(reader.read())
         for k in range(0, n_ticks, step_ticks):
             if k in schedule:
-                writer.set([float(c) for c in schedule[k]])
+                writer.write([float(c) for c in schedule[k]])
             inst.do_step(k * TICK, step_ticks * TICK)
-            rows.append(reader.get())
+            rows.append(reader.read())
     finally:
         inst.close()
     data = np.array(rows)

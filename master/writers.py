@@ -1,0 +1,175 @@
+"""Result writers: the files a run writes, streamed while it goes.
+
+A writer is one class registered by format name in :data:`WRITERS` (the scenario's
+``output.formats``; the scenario validator and the API read the same registry). The
+execution opens the writers once initialization has succeeded, hands them blocks of
+whole recorded rows while the run goes (at least once per wall-clock second) and closes
+them at the end with every row, so a writer may stream (CSV) or write once at the end
+from the streamed data (MAT). A killed run leaves what the streaming writers flushed.
+
+Rows are float64 arrays ``(n, 1 + len(columns))``, time first; integers and Booleans are
+exact in float64. Adding a format is one subclass with ``format``, ``file_name`` and the
+three methods, decorated with :func:`register` (docs/ARCHITECTURE.md).
+"""
+from __future__ import annotations
+
+import io
+import os
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import ClassVar
+
+import numpy as np
+
+#: format name -> writer class
+WRITERS: dict[str, type["ResultWriter"]] = {}
+
+
+def register(cls: type["ResultWriter"]) -> type["ResultWriter"]:
+    if cls.format in WRITERS:
+        raise ValueError(f"result format {cls.format!r} is registered twice")
+    WRITERS[cls.format] = cls
+    return cls
+
+
+@dataclass(frozen=True)
+class Columns:
+    """What the recorded columns are: full names ``instance.variable`` and kinds."""
+
+    names: tuple[str, ...]
+    kinds: tuple[str, ...]      #: "real", "integer" or "boolean" per name
+
+
+class ResultWriter:
+    """Base class of a result file.
+
+    Parameters
+    ----------
+    path : Path
+        The file to write (``out_dir / file_name``).
+    columns : Columns
+    """
+
+    format: ClassVar[str] = ""
+    file_name: ClassVar[str] = ""
+
+    def __init__(self, path: Path, columns: Columns):
+        self.path = Path(path)
+        self.columns = columns
+
+    def rows(self, block: np.ndarray) -> None:
+        """Whole rows recorded since the last call (streamed writers write them now)."""
+
+    def close(self, data: np.ndarray) -> None:
+        """The run has ended: ``data`` holds every row (possibly a memory map)."""
+
+
+class _RawFile:
+    """An unbuffered file that takes whole blocks: a row is on disk entirely or not at all
+    (as far as the process is concerned: a SIGKILL between two writes loses no row)."""
+
+    def __init__(self, path: Path):
+        self.fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+
+    def write(self, data: bytes) -> None:
+        view = memoryview(data)
+        while view:
+            view = view[os.write(self.fd, view):]
+
+    def close(self) -> None:
+        if self.fd >= 0:
+            os.close(self.fd)
+            self.fd = -1
+
+
+@register
+class CsvWriter(ResultWriter):
+    """``results.csv``: column ``time``, then one column per ``instance.variable``; reals at
+    17 significant digits (they round-trip exactly), integers and Booleans (0/1) as
+    integers. Streamed: each block of rows is formatted and written at once."""
+
+    format = "csv"
+    file_name = "results.csv"
+
+    def __init__(self, path: Path, columns: Columns):
+        super().__init__(path, columns)
+        self._file = _RawFile(self.path)
+        names = ("time",) + columns.names
+        self._file.write((",".join(f'"{n}"' for n in names) + "\n").encode())
+        self._fmt = ",".join(["%.17g"] + ["%.17g" if k == "real" else "%d" for k in columns.kinds]) + "\n"
+
+    def rows(self, block: np.ndarray) -> None:
+        if len(block):
+            buf = io.StringIO()
+            # integer columns hold exact integers in float64; %d prints them whole
+            np.savetxt(buf, block, fmt=self._fmt, delimiter="", newline="")
+            self._file.write(buf.getvalue().encode())
+
+    def close(self, data: np.ndarray) -> None:
+        self._file.close()
+
+
+def matlab_name(name: str) -> str:
+    """A valid MATLAB identifier for a variable name: 'leg.command[3]' -> 'leg_command_3'."""
+    text = re.sub(r"\[(\d+)\]", r"_\1", name)
+    text = re.sub(r"[^0-9A-Za-z_]", "_", text).strip("_")
+    if not text or not text[0].isalpha():
+        text = "v_" + text
+    return text[:63]
+
+
+@register
+class MatWriter(ResultWriter):
+    """``results.mat`` (MATLAB 5): ``time``, ``names`` (cell array of the full names),
+    ``values`` (one column per name), and one struct per instance whose fields are its
+    variables (``actuators.platform_pose_3``). Written at the end from the streamed rows."""
+
+    format = "mat"
+    file_name = "results.mat"
+
+    def close(self, data: np.ndarray) -> None:
+        from scipy.io import savemat
+        names = list(self.columns.names)
+        content: dict[str, object] = {
+            "time": np.ascontiguousarray(data[:, 0]),
+            "names": np.array(names, dtype=object),
+            "values": np.asfortranarray(data[:, 1:]),
+        }
+        structs: dict[str, dict] = {}
+        for j, n in enumerate(names, start=1):
+            instance, variable = n.split(".", 1)
+            structs.setdefault(matlab_name(instance), {})[matlab_name(variable)] = data[:, j]
+        for key, fields in structs.items():
+            if key in content:
+                key = f"{key}_"
+            content[key] = fields
+        savemat(str(self.path), content, long_field_names=True, do_compression=True)
+
+
+class RowSpool:
+    """Every recorded row, appended as raw float64 to a file while the run goes; read back
+    at the end (as a memory map when large) for the writers that write at the end, the
+    plots and the in-memory results."""
+
+    IN_MEMORY_BYTES = 64 << 20   #: below this the rows are read into memory at the end
+
+    def __init__(self, path: Path, n_columns: int):
+        self.path = Path(path)
+        self.n_columns = n_columns
+        self.rows = 0
+        self._file = _RawFile(self.path)
+
+    def append(self, block: np.ndarray) -> None:
+        if len(block):
+            self._file.write(np.ascontiguousarray(block, dtype=np.float64).tobytes())
+            self.rows += len(block)
+
+    def data(self) -> np.ndarray:
+        """Every row, ``(rows, n_columns)`` float64."""
+        self._file.close()
+        if self.rows == 0:
+            return np.empty((0, self.n_columns))
+        if self.rows * self.n_columns * 8 <= self.IN_MEMORY_BYTES:
+            return np.fromfile(self.path, dtype=np.float64).reshape(self.rows, self.n_columns)
+        return np.memmap(self.path, dtype=np.float64, mode="r", shape=(self.rows, self.n_columns))
