@@ -1,7 +1,14 @@
 """Shared fixtures: scenario files written on the fly, run through the real master."""
 from __future__ import annotations
 
-import textwrap
+import os
+
+# The Python FMUs multiply 6x6 matrices thousands of times per simulated second; OpenBLAS's
+# threads only add hand-offs, which on a loaded 2-CPU machine made such runs 10x slower.
+# Set before numpy is first imported (the CLI does the same).
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import textwrap  # noqa: E402
 from pathlib import Path
 
 import pytest

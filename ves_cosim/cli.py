@@ -12,13 +12,19 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
 import sys
 from pathlib import Path
 
-from master import api
-from master.errors import ExitCode, InitializationError, ScenarioError, SimulationError, StopConditionMet, VesError
+# Before numpy loads: the FMUs' small matrix products gain nothing from OpenBLAS's threads,
+# which hand work back and forth and, on a loaded machine, slow runs many times over.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-from .components import BuiltinComponents
+from master import api  # noqa: E402
+from master.errors import (ExitCode, InitializationError, ScenarioError, SimulationError,  # noqa: E402
+                           StopConditionMet, VesError)
+
+from .components import BuiltinComponents  # noqa: E402
 
 
 def _load(args):
