@@ -33,6 +33,46 @@ class Problem:
         return f"{where}: {self.message}"
 
 
+class Problems:
+    """Collects the problems of one input (a scenario file, an SSP archive) so they can all
+    be reported together, each with its file and key; the one vocabulary of the master's
+    readers.
+
+    Parameters
+    ----------
+    source : str
+        The file problems are in unless ``add`` names another (a sidecar, say).
+    """
+
+    def __init__(self, source: str):
+        self.source = source
+        self.problems: list[Problem] = []
+
+    def __bool__(self) -> bool:
+        return bool(self.problems)
+
+    def add(self, key: str, message: str, source: str | None = None) -> None:
+        self.problems.append(Problem(self.source if source is None else source, key, message))
+
+    def extend(self, problems) -> None:
+        self.problems.extend(problems)
+
+    def unknown_keys(self, table: dict, allowed, where: str, source: str | None = None,
+                     hint: str | None = None) -> None:
+        """One problem per key of ``table`` not in ``allowed`` (with a near-miss suggestion,
+        then ``hint``, by default the allowed keys)."""
+        from .names import suggest
+        for k in table:
+            if k not in allowed:
+                self.add(f"{where}.{k}" if where else k,
+                         "unknown key" + suggest(k, allowed) + (f"; allowed: {', '.join(sorted(allowed))}" if hint is None else hint),
+                         source)
+
+    def raise_if_any(self) -> None:
+        if self.problems:
+            raise ScenarioError(self.problems)
+
+
 class VesError(Exception):
     """Base class of every error the master reports to the user."""
 

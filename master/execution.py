@@ -303,13 +303,10 @@ class Execution:
             slot.fmu.instantiate()
         self._bind()
         for name, slot in self.slots.items():
-            spec = sc.instances[name]
-            values = dict(spec.parameters)
-            seed_var = spec.variables.get("seed")
-            if seed_var is not None and seed_var.causality == "parameter" and "seed" not in values:
-                values["seed"] = sc.seed
+            values = sc.values_to_set(name)
             if values:
-                slot.fmu.set([spec.variables[n] for n in values], list(values.values()))
+                variables = sc.instances[name].variables
+                slot.fmu.set([variables[n] for n in values], list(values.values()))
         for slot in self.slots.values():
             slot.fmu.enter_initialization(start, stop)
         self._propagate_initial_values()

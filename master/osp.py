@@ -19,7 +19,7 @@ from pathlib import Path
 from lxml import etree
 
 from .scenario import Scenario
-from .ssp import _num, effective_values, fmu_file_names
+from .ssp.names import fmu_file_names, xml_double
 
 OSP_IS_NS = "http://opensimulationplatform.com/MSMI/OSPSystemStructure"
 OSP_FILE = "OspSystemStructure.xml"
@@ -30,21 +30,21 @@ def osp_document(scenario: Scenario, sources: dict[str, str]) -> bytes:
     sc = scenario
     q = lambda tag: f"{{{OSP_IS_NS}}}{tag}"  # noqa: E731
     root = etree.Element(q("OspSystemStructure"), nsmap={None: OSP_IS_NS}, version="0.1")
-    etree.SubElement(root, q("StartTime")).text = _num(float(sc.start))
-    etree.SubElement(root, q("BaseStepSize")).text = _num(float(sc.base_step))
+    etree.SubElement(root, q("StartTime")).text = xml_double(float(sc.start))
+    etree.SubElement(root, q("BaseStepSize")).text = xml_double(float(sc.base_step))
     etree.SubElement(root, q("Algorithm")).text = "fixedStep"
     sims = etree.SubElement(root, q("Simulators"))
     for name, inst in sc.instances.items():
         s = etree.SubElement(sims, q("Simulator"), name=name, source=sources[name],
-                             stepSize=_num(float(inst.step)))
-        values = effective_values(sc, name)
+                             stepSize=xml_double(float(inst.step)))
+        values = sc.values_to_set(name)
         if values:
             ivs = etree.SubElement(s, q("InitialValues"))
             for var_name, value in values.items():
                 var = inst.variables[var_name]
                 iv = etree.SubElement(ivs, q("InitialValue"), variable=var_name)
                 tag = {"real": "Real", "integer": "Integer", "boolean": "Boolean", "string": "String"}[var.kind]
-                text = (_num(value) if var.kind == "real" else str(int(value)) if var.kind == "integer"
+                text = (xml_double(value) if var.kind == "real" else str(int(value)) if var.kind == "integer"
                         else ("true" if value else "false") if var.kind == "boolean" else str(value))
                 etree.SubElement(iv, q(tag), value=text)
     if sc.connections:

@@ -14,7 +14,7 @@ from fractions import Fraction
 from pathlib import Path
 from .algorithms import ALGORITHMS
 from .conditions import Condition, parse_condition
-from .errors import Problem, ScenarioError
+from .errors import Problem, Problems, ScenarioError
 from .fmi import FmuFile, Variable
 from .names import Ref, expand, split_instance, suggest
 from .resolver import ComponentResolver, domain_problems
@@ -118,27 +118,29 @@ class Scenario:
     def variable(self, ref: Ref) -> Variable:
         return self.instances[ref.instance].variables[ref.variable]
 
+    def values_to_set(self, name: str) -> dict[str, object]:
+        """What the master sets on instance ``name`` before initialization: its parameters
+        and start values (shared ones included), and the scenario seed for a ``seed``
+        parameter it does not set."""
+        inst = self.instances[name]
+        values = dict(inst.parameters)
+        seed = inst.variables.get("seed")
+        if seed is not None and seed.causality == "parameter" and "seed" not in values:
+            values["seed"] = self.seed
+        return values
 
-class _Collector:
-    """Accumulates problems of one file so they can all be reported together."""
+
+class _Collector(Problems):
+    """The problems of one scenario, and which declared instances could not be loaded
+    (already reported, so references to them are not reported again)."""
 
     def __init__(self, source: str):
-        self.source = source
-        self.problems: list[Problem] = []
-        self.broken_instances: set[str] = set()  #: declared but not loadable (already reported)
-
-    def add(self, key: str, message: str) -> None:
-        self.problems.append(Problem(self.source, key, message))
-
-    def unknown_keys(self, table: dict, allowed: set[str], where: str) -> None:
-        for k in table:
-            if k not in allowed:
-                self.add(f"{where}.{k}" if where else k,
-                         "unknown key" + suggest(k, allowed) + f"; allowed: {', '.join(sorted(allowed))}")
+        super().__init__(source)
+        self.broken_instances: set[str] = set()
 
 
 def load_scenario(path: str | Path, components: ComponentResolver | None = None) -> Scenario:
-    """Read and validate a scenario; raise ``ScenarioError`` listing every problem.
+    """Read and validate a scenario file; raise ``ScenarioError`` listing every problem.
 
     ``components`` resolves built-in component names to FMUs (:mod:`.resolver`); its
     ``check`` (if any) sees the scenario once the master's own checks pass."""
@@ -151,6 +153,20 @@ def load_scenario(path: str | Path, components: ComponentResolver | None = None)
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(Problem(source, "", f"not valid TOML: {exc}")) from None
+    return scenario_from_data(data, path, text, components)
+
+
+def scenario_from_data(data: dict, path: Path, text: str, components: ComponentResolver | None = None,
+                       base_dir: Path | None = None) -> Scenario:
+    """Validate scenario data (the TOML structure, however it was obtained: a file, an SSP
+    archive) and build the ``Scenario``; raise ``ScenarioError`` listing every problem.
+
+    ``path`` names the scenario in problems and results, ``text`` is the faithful text
+    kept for the manifest and its hash, ``base_dir`` (default: ``path``'s folder) is where
+    relative FMU and data paths resolve."""
+    path = Path(path)
+    source = str(path)
+    base_dir = path.parent if base_dir is None else Path(base_dir)
     c = _Collector(source)
     c.unknown_keys(data, _TOP_KEYS, "")
 
@@ -169,7 +185,7 @@ def load_scenario(path: str | Path, components: ComponentResolver | None = None)
         c.add("simulation.seed", f"must be a non-negative integer, got {seed!r}")
         seed = 0
 
-    instances = _instances(c, data, path.parent, components)
+    instances = _instances(c, data, base_dir, components)
     c.broken_instances = _declared_instances(data) - set(instances)
     base_step = _base_step(c, sim, instances)
 
@@ -193,7 +209,7 @@ def load_scenario(path: str | Path, components: ComponentResolver | None = None)
             c.add(label, f"{format_time(value)} s is not a multiple of the base step {format_time(base_step)} s")
 
     connections = _connections(c, data, instances)
-    shared = _shared_parameters(c, data, instances, path.parent)
+    shared = _shared_parameters(c, data, instances, base_dir)
     record_interval, record = _record(c, data, instances, base_step)
     summarize = [r for i, item in enumerate(_str_list(c, _table(c, data, "record"), "summarize", "record.summarize"))
                  for r in _refs(c, f"record.summarize[{i}]", item, instances)]

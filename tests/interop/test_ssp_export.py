@@ -94,7 +94,8 @@ def z_sine_ssp(tmp_path_factory):
 def test_export_is_schema_valid_and_complete(z_sine_ssp):
     scenario, path = z_sine_ssp
     problems = validate_archive(path)
-    assert set(problems) == {"SystemStructure.ssd", "resources/controller.ssv", "resources/actuators.ssv"}
+    assert set(problems) == {"SystemStructure.ssd", "resources/controller.ssv", "resources/actuators.ssv",
+                             "resources/trajectory_z_sine_shared.ssv"}
     assert all(v == [] for v in problems.values()), problems
     root, members = ssd_of(path)
     assert {"resources/controller.fmu", "resources/actuators.fmu"} <= set(members)
@@ -111,7 +112,14 @@ def test_export_is_schema_valid_and_complete(z_sine_ssp):
     # connections: the two 6-element ranges, expanded
     conns = [(c.get("startElement"), c.get("startConnector"), c.get("endElement"), c.get("endConnector"))
              for c in root.iterfind("ssd:System/ssd:Connections/ssd:Connection", NS)]
-    assert len(conns) == 12 and ("controller", "leg.command[3]", "actuators", "leg.command[3]") in conns
+    assert len(conns) == 14 and ("controller", "leg.command[3]", "actuators", "leg.command[3]") in conns
+    # the shared Kp: a system parameter connector bound into both instances by connections
+    system_cons = {c.get("name"): c.get("kind") for c in root.iterfind("ssd:System/ssd:Connectors/ssd:Connector", NS)}
+    assert system_cons == {"leg_kp": "parameter"}
+    assert {c for c in conns if c[0] is None} == {(None, "leg_kp", "actuators", "kp"),
+                                                   (None, "leg_kp", "controller", "leg.kp")}
+    binding = root.find("ssd:System/ssd:ParameterBindings/ssd:ParameterBinding", NS)
+    assert binding.get("source") == "resources/trajectory_z_sine_shared.ssv"
     # units with the FMU's base units: m/s = m s-1, mA = 1e-3 A
     units = {u.get("name"): u.find("ssc:BaseUnit", NS).attrib for u in root.iterfind("ssd:Units/ssc:Unit", NS)}
     assert units["m/s"] == {"m": "1", "s": "-1"} and units["mA"] == {"A": "1", "factor": "0.001"}
@@ -130,10 +138,25 @@ def test_export_is_schema_valid_and_complete(z_sine_ssp):
     inst = comps["controller"].find("ssd:Annotations/ssc:Annotation[@type='org.ves-cosim']/ves:Instance", NS)
     assert (inst.get("step"), inst.get("decimation"), inst.get("component")) == ("0.01", "29", "controller")
     # parameter values: the scenario's, exactly
-    with zipfile.ZipFile(path) as z:
-        ssv = etree.fromstring(z.read("resources/actuators.ssv"))
-    values = {p.get("name"): p[0].get("value") for p in ssv.iterfind("ssv:Parameters/ssv:Parameter", NS)}
-    assert values == {"kp": "8500.0", "kd": "0.0"}
+    def values(member):
+        with zipfile.ZipFile(path) as z:
+            ssv = etree.fromstring(z.read(member))
+        return {p.get("name"): p[0].get("value") for p in ssv.iterfind("ssv:Parameters/ssv:Parameter", NS)}
+    assert values("resources/actuators.ssv") == {"kd": "0.0"}
+    assert values("resources/trajectory_z_sine_shared.ssv") == {"leg_kp": "8500.0"}
+
+
+def test_a_shared_parameter_comes_back_from_the_archive(z_sine_ssp):
+    scenario, path = z_sine_ssp
+    loaded = master.load(path)
+    (shared,) = loaded.shared
+    assert (shared.name, shared.value) == ("leg_kp", 8500.0)
+    assert {str(r) for r in shared.targets} == {"actuators.kp", "controller.leg.kp"}
+    assert loaded.instances["actuators"].parameters["kp"] == 8500.0
+    # the scenario is built from the archive's data; its text is that data, faithfully
+    import tomllib
+    data = tomllib.loads(loaded.text)
+    assert data["parameters"]["leg_kp"] == {"value": 8500.0, "bind": ["actuators.kp", "controller.leg.kp"]}
 
 
 def test_schema_check_can_fail():

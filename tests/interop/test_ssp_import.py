@@ -12,6 +12,7 @@ from fmu_edit import model_exchange_only
 from interop_support import DATA, hand_written, probe_fmu  # noqa: F401 (fixtures)
 from ves_cosim.cli import main
 from master.errors import ScenarioError
+from conftest import edit
 
 SSD = (DATA / "hand_written.ssd").read_text(encoding="utf-8")
 
@@ -143,3 +144,40 @@ def test_cli_exit_code_and_one_line(hand_written, capsys):
     assert main(["run", str(path), "-q"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith(f"ves-cosim: {path}: SystemStructure.ssd line 56")
+
+
+SYSTEM_PARAMETER = '''  <ssd:System name="hand_written">
+    <ssd:Connectors>
+      <ssd:Connector name="drift" kind="{kind}"><ssc:Real unit="1"/></ssd:Connector>
+    </ssd:Connectors>
+    <ssd:ParameterBindings>
+      <ssd:ParameterBinding>
+        <ssd:ParameterValues>
+          <ssv:ParameterSet version="1.0" name="shared">
+            <ssv:Parameters>
+              <ssv:Parameter name="drift"><ssv:Real value="0.25"/></ssv:Parameter>
+            </ssv:Parameters>
+          </ssv:ParameterSet>
+        </ssd:ParameterValues>
+      </ssd:ParameterBinding>
+    </ssd:ParameterBindings>
+'''
+BIND_DRIFT = ('    <ssd:Connections>\n',
+              '    <ssd:Connections>\n      <ssd:Connection startConnector="drift" endElement="sink" endConnector="slope"/>\n')
+
+
+def test_a_system_parameter_is_a_shared_parameter(hand_written):
+    ssd = edit(edit(SSD, '  <ssd:System name="hand_written">\n', SYSTEM_PARAMETER.format(kind="parameter")), *BIND_DRIFT)
+    sc = master.load(hand_written(ssd))
+    (shared,) = sc.shared
+    assert (shared.name, shared.value, [str(r) for r in shared.targets]) == ("drift", 0.25, ["sink.slope"])
+    r = master.simulate(sc)
+    n = np.arange(16) // 3
+    # the sink's y gains slope * steps: 6 (j - 1) + 0.25 j after its j-th step
+    assert list(r["sink.y"]) == [0.0 if j == 0 else 6.0 * (j - 1) + 0.25 * j for j in n]
+
+
+def test_a_system_connector_that_is_not_a_parameter_is_refused(hand_written):
+    ssd = edit(SSD, '  <ssd:System name="hand_written">\n', SYSTEM_PARAMETER.format(kind="input"))
+    text = one_problem(hand_written(ssd))
+    assert "<ssd:System> <ssd:Connector name='drift'>: system connectors of kind 'input' are not supported" in text
