@@ -115,11 +115,26 @@ class Deviation:
     missing: bool = False
 
 
-def compare(actual: Results, reference: Results, tolerances: Tolerances) -> list[Deviation]:
+def renamed(name: str, available, renames: dict[str, list[str]]) -> str | None:
+    """The column of ``available`` that holds ``name`` under a newer variable name: for
+    ``instance.old`` with ``old`` in ``renames``, the first ``instance.new`` present."""
+    if "." not in name:
+        return None
+    instance, variable = name.split(".", 1)
+    for new in renames.get(variable, ()):
+        if f"{instance}.{new}" in available:
+            return f"{instance}.{new}"
+    return None
+
+
+def compare(actual: Results, reference: Results, tolerances: Tolerances,
+            renames: dict[str, list[str]] | None = None) -> list[Deviation]:
     """Per variable of the reference: largest deviation, when, and pass/fail.
 
     The time grids must agree (same simulation, same record interval); a variable
-    missing from ``actual`` fails.
+    missing from ``actual`` fails, unless ``renames`` (former variable name -> its newer
+    names) says under which name ``actual`` has it: results written before a rename
+    compare with results written after.
     """
     n = len(reference.time)
     if len(actual.time) < n or not np.allclose(actual.time[:n], reference.time, rtol=0, atol=1e-12):
@@ -129,10 +144,11 @@ def compare(actual: Results, reference: Results, tolerances: Tolerances) -> list
                           missing=len(actual.time) < n)]
     out = []
     for name, ref in reference.columns.items():
-        if name not in actual.columns:
+        key = name if name in actual.columns else renamed(name, actual.columns, renames or {})
+        if key is None:
             out.append(Deviation(name, math.inf, math.nan, 0.0, math.inf, math.nan, False, missing=True))
             continue
-        act = actual.columns[name][:n]
+        act = actual.columns[key][:n]
         tol = tolerances.of(name, reference.units.get(name))
         dev = np.abs(act - ref)
         width = tol.atol + tol.rtol * np.abs(ref)

@@ -79,6 +79,24 @@ class Variable:
     max: str | None = None
 
 
+def _deprecated_aliases(variables: dict[str, Variable]) -> dict[str, str]:
+    """Former names kept as aliases: a variable that shares its value reference and type
+    with another and whose description starts with "Deprecated" (FMI has no deprecation
+    flag; this is how the builders here and many tools mark one) -> the current name."""
+    by_ref: dict[tuple, list[Variable]] = {}
+    for v in variables.values():
+        by_ref.setdefault((v.vr, v.type), []).append(v)
+    out = {}
+    for group in by_ref.values():
+        if len(group) < 2:
+            continue
+        current = [v for v in group if not (v.description or "").lower().startswith("deprecated")]
+        for v in group:
+            if current and v not in current:
+                out[v.name] = current[0].name
+    return out
+
+
 def sha256_of(path: Path) -> str:
     h = hashlib.sha256()
     with open(path, "rb") as f:
@@ -124,6 +142,7 @@ class FmuFile:
                 causality=v.causality, variability=v.variability, initial=v.initial,
                 unit=unit or None, start=v.start, description=v.description,
                 min=getattr(v, "min", None), max=getattr(v, "max", None))
+        self.deprecated = _deprecated_aliases(self.variables)
         self.default_step = None
         if md.defaultExperiment is not None and md.defaultExperiment.stepSize:
             self.default_step = md.defaultExperiment.stepSize

@@ -7,6 +7,7 @@ and the key.
 """
 from __future__ import annotations
 
+import logging
 import math
 import tomllib
 from dataclasses import dataclass, field
@@ -20,6 +21,8 @@ from .names import Ref, expand, split_instance, suggest
 from .resolver import ComponentResolver, domain_problems
 from .timebase import MAX_TICKS_PER_STEP, format_time, fraction_gcd, parse_time, ticks
 from .writers import WRITERS
+
+_log = logging.getLogger("master.scenario")
 
 _TOP_KEYS = {"simulation", "parameters", "instances", "connections", "record", "output", "plots"}
 _SHARED_KEYS = {"value", "bind", "description"}
@@ -106,6 +109,8 @@ class Scenario:
     formats: list[str]
     directory: str | None
     plots: list[Plot]
+    #: things that load but deserve attention (e.g. a deprecated variable name), file and key
+    warnings: list[Problem] = field(default_factory=list)
 
     @property
     def n_ticks(self) -> int:
@@ -131,12 +136,16 @@ class Scenario:
 
 
 class _Collector(Problems):
-    """The problems of one scenario, and which declared instances could not be loaded
-    (already reported, so references to them are not reported again)."""
+    """The problems of one scenario, which declared instances could not be loaded (already
+    reported, so references to them are not reported again), and the warnings."""
 
     def __init__(self, source: str):
         super().__init__(source)
         self.broken_instances: set[str] = set()
+        self.warnings: list[Problem] = []
+
+    def warn(self, key: str, message: str) -> None:
+        self.warnings.append(Problem(self.source, key, message))
 
 
 def load_scenario(path: str | Path, components: ComponentResolver | None = None) -> Scenario:
@@ -231,7 +240,9 @@ def scenario_from_data(data: dict, path: Path, text: str, components: ComponentR
         start=start, stop=stop, base_step=base_step, algorithm=algorithm, order=order, seed=seed,
         instances=instances, connections=connections, shared=shared, record_interval=record_interval,
         record=record, summarize=summarize, stop_conditions=stop_conditions, stop_report=stop_report,
-        formats=formats, directory=directory, plots=plots)
+        formats=formats, directory=directory, plots=plots, warnings=c.warnings)
+    for w in c.warnings:
+        _log.warning("%s", w)
     problems = domain_problems(components, scenario)
     if problems:
         raise ScenarioError(problems)
@@ -456,6 +467,12 @@ def _refs(c: _Collector, label: str, text: str, instances: dict[str, Instance],
               + suggest(var, inst.variables))
         return []
     refs = [Ref(inst_name, n) for n in names]
+    old = [r for r in refs if r.variable in inst.fmu.deprecated]
+    if old:
+        new = inst.fmu.deprecated[old[0].variable]
+        more = f" (and {len(old) - 1} more of the same vector)" if len(old) > 1 else ""
+        c.warn(label, f"'{old[0]}' is a deprecated name of '{inst_name}.{new}'{more}, kept as an FMI alias "
+               "for one release; use the new name")
     if causality:
         for r in refs:
             cz = inst.variables[r.variable].causality
@@ -582,7 +599,7 @@ def _record(c: _Collector, data: dict, instances: dict[str, Instance],
                     refs.append(r)
     else:  # default: every output of every instance
         refs = [Ref(n, v.name) for n, inst in instances.items()
-                for v in inst.variables.values() if v.causality == "output"]
+                for v in inst.variables.values() if v.causality == "output" and v.name not in inst.fmu.deprecated]
     for r in refs:
         if instances[r.instance].variables[r.variable].kind == "string":
             c.add("record.variables", f"'{r}' is a String; only numbers and Booleans are recorded")

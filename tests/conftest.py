@@ -44,3 +44,26 @@ def edit(text: str, old: str, new: str, count: int = 1) -> str:
     if found != count:
         raise AssertionError(f"edit expected {count} occurrence(s) of {old!r}, found {found}")
     return text.replace(old, new)
+
+
+def fmu_problems(path) -> list[str]:
+    """``fmpy validate``'s problems with an FMU, less one false positive: for an FMI 3.0
+    output with an ``<Alias>`` (FMI 3.0 section 2.4.7.5: an alias has no value reference of
+    its own), fmpy expects the alias's name in ModelStructure/InitialUnknown, which lists
+    value references only. That problem is dropped when the aliases are all it misses."""
+    import re
+    from fmpy import read_model_description
+    from fmpy.validation import validate_fmu
+    problems = validate_fmu(str(path))
+    md = read_model_description(str(path), validate=False)
+    aliases = {v.name for v in md.modelVariables if getattr(v, "alias", None) is not None}
+    kept = []
+    for p in problems:
+        m = re.match(r"ModelStructure/InitialUnknowns does not contain the expected set of variables\. "
+                     r"Expected \{(.*)\} but was \{(.*)\}\.$", p)
+        if m and md.fmiVersion.startswith("3") and aliases:
+            expected, actual = (set(filter(None, x.split(", "))) for x in m.groups())
+            if expected - actual <= aliases and actual <= expected:
+                continue
+        kept.append(p)
+    return kept

@@ -94,7 +94,8 @@ def _cmd_compare(args) -> int:
     from .regression import TOLERANCES
     tolerances = load_tolerances(args.tolerances or (TOLERANCES if TOLERANCES.is_file() else None))
     actual, reference = read_results(args.new), read_results(args.reference)
-    deviations = compare(actual, reference, tolerances)
+    from .renames import former_names
+    deviations = compare(actual, reference, tolerances, former_names())
     print(report(deviations, f"{args.new} against {args.reference}", only_failures=args.failures_only))
     if args.plot:
         for path in plot_failures(actual, reference, deviations, Path(args.plot), tolerances):

@@ -24,6 +24,7 @@ from master.errors import SimulationError, StopConditionMet
 from master.results import package_versions
 
 from .paths import PROJECT_DIR, SCENARIO_DIR
+from .renames import former_names
 
 REGRESSION_DIR = PROJECT_DIR / "tests" / "regression"
 GOLDEN_DIR = REGRESSION_DIR / "goldens"
@@ -85,7 +86,7 @@ def check(scenario: Path, tolerances: Tolerances | None = None,
     tolerances = tolerances or load_tolerances(TOLERANCES)
     golden = read_results(golden_path(scenario))
     run = run or run_scenario(Path(scenario))
-    deviations = compare(run.results, golden, tolerances)
+    deviations = compare(run.results, golden, tolerances, former_names())
     label = Path(scenario).stem
     message = first_failure(deviations, label)
     if run.results.status != golden.status:

@@ -27,7 +27,8 @@ class Probe(VesAdapter):
         Var("y", "real", "output", "offset + gain * u_seen + slope * steps", "1"),
         Var("u_seen", "real", "output", "Value of u when the last step began", "1", init_depends_on_inputs=True),
         Var("t_end", "real", "output", "Time at the end of the last step", "s", init_depends_on_inputs=False),
-        Var("steps", "integer", "output", "Number of steps taken", None, init_depends_on_inputs=False),
+        Var("steps", "integer", "output", "Number of steps taken", None, init_depends_on_inputs=False,
+            aliases=("step_count",)),   # a former name, so masters' alias handling can be tested
         Var("flag_seen", "boolean", "output", "Value of flag when the last step began", None),
     ]
 

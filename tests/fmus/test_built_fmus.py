@@ -7,7 +7,8 @@ import zipfile
 import fmpy
 import numpy as np
 import pytest
-from fmpy.validation import validate_fmu
+
+from conftest import fmu_problems
 
 from components.registry import COMPONENTS
 from ves_cosim import builders as build
@@ -23,7 +24,7 @@ def built(request):
 
 def test_passes_fmpy_validate(built):
     name, path = built
-    assert validate_fmu(str(path)) == [], name
+    assert fmu_problems(path) == [], name
 
 
 def test_every_variable_has_a_description_and_every_real_a_unit(built):

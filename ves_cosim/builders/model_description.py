@@ -105,18 +105,31 @@ def model_description_xml(cls, identifier: str, guid: str, component: str) -> by
         if v.unit and v.kind == "real":
             type_attrs["unit"] = v.unit
         SubElement(sv, tag, type_attrs)
+    aliases = _aliases(table)
+    for vr, alias, v in aliases:   # same value reference: FMI 2.0's alias (section 2.2.7)
+        sv = SubElement(mv, "ScalarVariable", {
+            "name": alias, "valueReference": str(vr), "description": deprecation(v.name),
+            "causality": v.causality, "variability": v.effective_variability})
+        tag = {"real": "Real", "integer": "Integer", "boolean": "Boolean", "string": "String"}[v.kind]
+        SubElement(sv, tag, {"unit": v.unit} if v.unit and v.kind == "real" else {})
     ms = SubElement(root, "ModelStructure")
     index = {v.name: i + 1 for i, v in enumerate(table)}  # FMI 2.0 refers by 1-based index
+    alias_index = {alias: len(table) + 1 + i for i, (_, alias, _) in enumerate(aliases)}
     outputs = [v for v in table if v.causality == "output"]
     if outputs:
         out = SubElement(ms, "Outputs")
         for v in outputs:  # discrete components: no direct feedthrough within a step
             SubElement(out, "Unknown", {"index": str(index[v.name]), "dependencies": ""})
+        for _, alias, v in aliases:   # every output is listed, its aliases too
+            SubElement(out, "Unknown", {"index": str(alias_index[alias]), "dependencies": ""})
     if outputs or any(v.causality == "calculatedParameter" for v in table):
         init = SubElement(ms, "InitialUnknowns")
         for v in _initial_unknowns(table):
             deps = _init_dependencies(table, v, lambda u: index[u.name])
             SubElement(init, "Unknown", {"index": str(index[v.name]), "dependencies": " ".join(map(str, deps))})
+        for _, alias, v in aliases:
+            deps = _init_dependencies(table, v, lambda u: index[u.name])
+            SubElement(init, "Unknown", {"index": str(alias_index[alias]), "dependencies": " ".join(map(str, deps))})
     return _serialize(root)
 
 
@@ -155,6 +168,8 @@ def model_description_xml3(cls, identifier: str, guid: str, component: str) -> b
         el = SubElement(mv, tag, attrs)
         if v.start is not None and v.kind == "string":
             SubElement(el, "Start", {"value": str(v.start)})
+        for alias in v.aliases:   # FMI 3.0 section 2.4.7.5
+            SubElement(el, "Alias", {"name": alias, "description": deprecation(v.name)})
     ms = SubElement(root, "ModelStructure")
     vr_of = {v.name: i for i, v in enumerate(table)}   # FMI 3.0 refers by value reference
     outputs = [v for v in table if v.causality == "output"]
@@ -165,6 +180,16 @@ def model_description_xml3(cls, identifier: str, guid: str, component: str) -> b
         SubElement(ms, "InitialUnknown", {"valueReference": str(vr_of[v.name]),
                                           "dependencies": " ".join(map(str, deps))})
     return _serialize(root)
+
+
+def deprecation(name: str) -> str:
+    """The description of a deprecated alias: the master warns when a scenario uses one."""
+    return f"Deprecated: the former name of {name}, kept as an alias for one release"
+
+
+def _aliases(table: list[Var]) -> list[tuple[int, str, Var]]:
+    """(value reference, alias name, variable) of every former name in the table."""
+    return [(vr, alias, v) for vr, v in enumerate(table) for alias in v.aliases]
 
 
 def _xml_value(value, kind: str) -> str:
@@ -195,6 +220,12 @@ def _check_table(table: list[Var], component: str) -> None:
             problems.append(f"{where}: parameters and inputs need a start value")
         if v.causality == "calculatedParameter" and v.start is not None:
             problems.append(f"{where}: a calculated parameter has no start value")
+        if v.aliases and v.causality != "output":
+            problems.append(f"{where}: only outputs keep their former names as aliases")
+        for alias in v.aliases:
+            if alias in seen or any(alias == u.name for u in table):
+                problems.append(f"{where}: the alias {alias!r} is taken")
+            seen.add(alias)
     if problems:
         raise ValueError("bad variable table:\n  " + "\n  ".join(problems))
 

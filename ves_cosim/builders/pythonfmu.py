@@ -41,12 +41,20 @@ BUILDER_VERSION = "2"   #: bump when the archive layout or the XML writer change
 _GUID_NAMESPACE = uuid.UUID("6f1d2c3a-9b7e-4b8e-a1f0-5e4d3c2b1a00")
 
 
+#: The builder's own files: an FMU built by an older writer is stale too.
+_BUILDER_FILES = [Path(__file__).with_name(n) for n in ("pythonfmu.py", "model_description.py", "units.py",
+                                                          "archive.py")]
+
+
 def source_hash() -> str:
-    """Hash of every file of the ``components`` package (what each FMU vendors)."""
+    """Hash of every file of the ``components`` package (what each FMU vendors) and of the
+    builder that writes the archive and its model description."""
     h = hashlib.sha256(BUILDER_VERSION.encode())
     for path in sorted(_source_files()):
         h.update(str(path.relative_to(COMPONENTS_DIR)).encode())
         h.update(path.read_bytes())
+    for path in _BUILDER_FILES:
+        h.update(path.name.encode() + b"\0" + path.read_bytes())
     return h.hexdigest()
 
 
