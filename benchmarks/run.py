@@ -270,9 +270,10 @@ def machine() -> list[str]:
             return "-"
     try:
         commit = subprocess.run(["git", "-C", str(ROOT), "describe", "--always", "--dirty"],
-                                capture_output=True, text=True, timeout=10).stdout.strip() or "?"
+                                capture_output=True, text=True, timeout=10).stdout.strip()
     except (OSError, subprocess.SubprocessError):
-        commit = "?"
+        commit = ""
+    commit = f"{commit} ({ROOT})" if commit else f"{ROOT} (not a git checkout)"
     threads = ", ".join(f"{k}={os.environ[k]}" for k in BLAS_THREAD_VARS if k in os.environ)
     return [f"machine: {platform.platform()}; CPU {cpu}; {os.cpu_count()} CPUs",
             f"python {platform.python_version()}, numpy {v('numpy')}, fmpy {v('fmpy')}, "
@@ -525,7 +526,7 @@ def main(argv: list[str] | None = None) -> int:
     if tree_fingerprint() != fingerprint:
         print("\nWARNING: sources under master/, components/, ves_cosim/, fmus/ or scenarios/ changed during this "
               "invocation; its numbers (and libcosim's child processes) may mix versions. Benchmark a snapshot: "
-              "git worktree add /tmp/bench HEAD, or git archive HEAD | tar -x -C DIR.")
+              "git archive HEAD | tar -x -C DIR (see benchmarks/README.md).")
     return 1 if any(r.failure for r in results) else 0
 
 
