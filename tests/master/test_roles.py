@@ -82,7 +82,7 @@ def npy_writer():
 
 
 def test_a_registered_writer_is_a_scenario_format(npy_writer, write_scenario, tmp_path):
-    path = write_scenario(CHAIN.format(algorithm="jacobi", formats='["npy", "csv"]'))
+    path = write_scenario(CHAIN.format(algorithm="gauss-seidel", formats='["npy", "csv"]'))
     run = master.run(path, tmp_path / "out", plots=False)
     assert run.files == ["results.npy", "results.csv", "manifest.json"]
     saved = np.load(tmp_path / "out" / "results.npy")
