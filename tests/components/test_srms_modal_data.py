@@ -81,7 +81,7 @@ def test_committed_files_load_and_match_the_current_arm_file(configuration):
     np.testing.assert_allclose(data.phi, fresh.phi, rtol=0, atol=1e-9 * np.abs(fresh.phi).max())
     np.testing.assert_allclose(data.ee_rotation, fresh.ee_rotation, atol=1e-14)
     np.testing.assert_array_equal(data.damping_ratio, 0.02)                 # report 4.3
-    assert data.model["n_dof"] == 138 and data.n_modes == generate.DEFAULT_MODES
+    assert data.model["n_dof"] == 138 and data.n_modes == 138   # every mode (generate.DEFAULT_MODES = 0)
     np.testing.assert_allclose(data.provenance["joint_angles_rad"],
                                DEFAULT_ARM.joint_angles(configuration), atol=0)
 

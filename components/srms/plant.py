@@ -1,0 +1,317 @@
+"""The SRMS modal plant under a robot: report ch. 3, eq (3.1)-(3.13), derived afresh.
+
+The arm's end effector {E} moves by the modal coordinates eta (n): its small displacement
+and rotation are ``x = [u; theta] = Phi eta`` (Phi: 6 x n, mass-normalised, in {E}; report
+eq (3.4), (3.13a)). A robot stands on {E}. Its wrench on {E} splits (report ch. 3) into
+
+- ``W_ext``: the wrench of the robot's own motion on a still base (an input, from the
+  robot's Newton-Euler on a fixed base), and
+- the wrench of the robot moved rigidly with {E} (report eq (3.2)-(3.3)): with the robot's
+  mass m, centre of mass c (from the {E} origin, in {E}) and inertia I_c about it, the
+  rigid body moving with acceleration (u'', alpha) and angular rate omega exerts on {E}
+
+      W_rigid = -M_E [u''; alpha] - b(omega),
+      M_E = [[m 1, -m [c x]], [m [c x], I_c - m [c x][c x]]]    (spatial inertia about E)
+      b   = [m w x (w x c);  m c x (w x (w x c)) + w x I_c w]
+
+  (``[c x]`` the cross-product matrix, report eq (3.10)).
+
+With mass-normalised modes (report eq (3.9)), ``eta'' + 2 zeta omega eta' + omega^2 eta =
+Phi^T (W_ext + W_rigid)``, so
+
+      A eta'' + [2 zeta omega] eta' + [omega^2] eta = Phi^T (W_ext - b(Phi_l eta')),
+      A = I + Phi^T M_E Phi                                     (report eq (3.11))
+
+which is the report's eq (3.11)-(3.12) with two corrections: the printed eq (3.11) drops
+eta after [omega^2] and eta' in the velocity product; and we keep the gyroscopic moment
+``w x I_c w`` of the rigid robot, which the report's rigid-body moment omits (it matters
+only at the larger rates; ``gyroscopic=False`` drops it as the report does). Eq (3.13a) and
+(3.13b) are garbled in print: the physical motion is x = Phi eta, x' = Phi eta',
+x'' = Phi eta''.
+
+Integration over a step of h from t_n: the forcing ``f = Phi^T (W_ext - b)`` and the added
+mass are held (A frozen over the step, report ch. 3: "its mass matrix does not appreciably
+change during a single simulation time step"); the added mass stays *implicit*: it is part
+of the effective matrix, so appendix E's instability of an explicitly fed-back acceleration
+cannot appear inside the plant. The scheme is the trapezoidal rule (Newmark, gamma = 1/2,
+beta = 1/4): second order, unconditionally stable for the frozen system, no numerical
+damping; the acceleration at t_n is the one under the new forcing (the held wrench jumps
+at t_n). Its effective matrix is
+
+      S = A + h/2 [2 zeta omega] + h^2/4 [omega^2] = Lambda + U U^T,
+      Lambda diagonal, U = Phi^T L (n x 6), M_E = L L^T,
+
+so every solve is the low-rank (Woodbury) identity: O(36 n) per step, exact, for any
+physical mass properties, a zero mass included (then U = 0 and A = I). The report's
+"invert A only every N steps" is the option ``mass_update_interval``; the default updates
+A every step.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+#: Tolerance on negative eigenvalues of the robot's spatial inertia (relative to its
+#: largest): below it they are round-off and set to zero; beyond it the inertia is refused.
+PSD_TOLERANCE = 1e-10
+
+
+class MassPropertiesError(ValueError):
+    """Mass properties no rigid body can have (negative mass, inertia not PSD)."""
+
+
+def cross_matrix(v) -> np.ndarray:
+    """[v x], report eq (3.10): ``cross_matrix(v) @ w == np.cross(v, w)``."""
+    x, y, z = (float(a) for a in v)
+    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+
+
+def inertia_tensor(inertia6) -> np.ndarray:
+    """(Ixx, Iyy, Izz, Ixy, Ixz, Iyz) -> the symmetric 3 x 3 tensor (tensor elements)."""
+    ixx, iyy, izz, ixy, ixz, iyz = (float(a) for a in inertia6)
+    return np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+
+
+def spatial_inertia(mass: float, com, inertia6) -> np.ndarray:
+    """M_E, the 6 x 6 spatial inertia about the {E} origin of a rigid body of ``mass``
+    [kg] with centre of mass ``com`` [m] (in {E}) and ``inertia6`` [kg m^2] about it."""
+    m = float(mass)
+    C = cross_matrix(com)
+    M = np.empty((6, 6))
+    M[:3, :3] = m * np.eye(3)
+    M[:3, 3:] = -m * C
+    M[3:, :3] = m * C
+    M[3:, 3:] = inertia_tensor(inertia6) - m * C @ C
+    return M
+
+
+def inertia_factor(M_E: np.ndarray) -> np.ndarray:
+    """L (6 x 6) with ``M_E = L L^T``; raises ``MassPropertiesError`` if M_E is not PSD."""
+    lam, V = np.linalg.eigh(0.5 * (M_E + M_E.T))
+    scale = max(float(np.max(np.abs(lam))), 1e-300)
+    if lam[0] < -PSD_TOLERANCE * scale:
+        raise MassPropertiesError(f"the robot's spatial inertia is not positive semi-definite "
+                                  f"(eigenvalue {lam[0]:.6g}): no rigid body has these mass properties")
+    return V * np.sqrt(np.clip(lam, 0.0, None))
+
+
+def check_mass_properties(mass: float, com, inertia6) -> None:
+    """Refuse mass properties no rigid body can have, with the reason."""
+    values = [float(mass), *map(float, com), *map(float, inertia6)]
+    if not all(math.isfinite(v) for v in values):
+        raise MassPropertiesError(f"mass properties must be finite, got mass {mass}, com {list(com)}, "
+                                  f"inertia {list(inertia6)}")
+    if mass < 0.0:
+        raise MassPropertiesError(f"the robot's mass must not be negative, got {mass} kg")
+    lam = np.linalg.eigvalsh(inertia_tensor(inertia6))
+    if lam[0] < -PSD_TOLERANCE * max(float(np.max(np.abs(lam))), 1e-300):
+        raise MassPropertiesError(f"the robot's inertia about its centre of mass is not positive "
+                                  f"semi-definite (principal moments {lam.tolist()} kg m^2)")
+
+
+@dataclass(frozen=True, eq=False)
+class PlantParams:
+    """The modal plant: modes and options (SI units).
+
+    Attributes
+    ----------
+    omega : ndarray (n,)
+        Natural circular frequencies [rad/s] (modal data file).
+    zeta : ndarray (n,)
+        Modal damping ratios (report 4.3: 0.02).
+    phi : ndarray (6, n)
+        Mass-normalised end-effector mode shapes in {E}.
+    mass_update_interval : int
+        Steps between updates of the added mass A (report ch. 3's "every N steps"; 1:
+        every step).
+    velocity_terms : bool
+        Keep the velocity-product wrench b of the rigid robot (report eq (3.12)).
+    gyroscopic : bool
+        Include w x I_c w in b (the report's moment omits it).
+    """
+
+    omega: np.ndarray
+    zeta: np.ndarray
+    phi: np.ndarray
+    # report ch. 3: A "computed and inverted only every N time steps" is an option; 1 is exact
+    mass_update_interval: int = 1
+    # report eq (3.12) keeps the velocity products
+    velocity_terms: bool = True
+    # first principles: the rigid robot's Euler equation has w x I_c w
+    gyroscopic: bool = True
+    _d: np.ndarray = field(init=False, repr=False)
+    _k: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self):
+        omega = np.array(self.omega, dtype=float).reshape(-1)
+        zeta = np.broadcast_to(np.asarray(self.zeta, dtype=float), omega.shape).copy()
+        phi = np.array(self.phi, dtype=float)
+        n = omega.shape[0]
+        if n < 1 or phi.shape != (6, n):
+            raise ValueError(f"need n >= 1 modes and Phi of shape (6, n); got {n} frequencies and Phi {phi.shape}")
+        if not (np.all(np.isfinite(omega)) and np.all(omega > 0.0)):
+            raise ValueError("natural frequencies must be positive and finite")
+        if not (np.all(np.isfinite(zeta)) and np.all((zeta >= 0.0) & (zeta < 1.0))):
+            raise ValueError("damping ratios must lie in [0, 1)")
+        if not np.all(np.isfinite(phi)):
+            raise ValueError("mode shapes must be finite")
+        if int(self.mass_update_interval) < 1:
+            raise ValueError(f"mass_update_interval must be >= 1, got {self.mass_update_interval}")
+        for name, a in (("omega", omega), ("zeta", zeta), ("phi", phi)):
+            a.setflags(write=False)
+            object.__setattr__(self, name, a)
+        object.__setattr__(self, "mass_update_interval", int(self.mass_update_interval))
+        object.__setattr__(self, "_d", 2.0 * zeta * omega)
+        object.__setattr__(self, "_k", omega * omega)
+
+    @property
+    def n_modes(self) -> int:
+        return self.omega.shape[0]
+
+
+@dataclass(frozen=True)
+class PlantInputs:
+    """Held over a step: the robot's wrench of its own motion on {E} (forces [N], then
+    moments [N m] about the {E} origin, in {E}) and its mass properties (mass [kg],
+    centre of mass [m] in {E}, inertia about it [kg m^2], (Ixx, Iyy, Izz, Ixy, Ixz, Iyz))."""
+
+    wrench_ext: np.ndarray
+    mass: float = 0.0
+    com: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    inertia: np.ndarray = field(default_factory=lambda: np.zeros(6))
+
+
+@dataclass(frozen=True, eq=False)
+class PlantState:
+    """Modal coordinates and rates at t_n, the factor U of the added mass in use, and
+    the steps taken (for ``mass_update_interval``)."""
+
+    eta: np.ndarray
+    eta_dot: np.ndarray
+    U: np.ndarray
+    mass_props: tuple
+    steps: int = 0
+
+
+@dataclass(frozen=True, eq=False)
+class PlantOutputs:
+    """End-effector motion in {E} (displacement [m] and small rotation [rad] from the
+    rest pose; velocity; acceleration, each linear then angular) and the modal state."""
+
+    pose: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    eta: np.ndarray
+    eta_dot: np.ndarray
+    eta_ddot: np.ndarray
+
+
+def added_mass_factor(params: PlantParams, inputs: PlantInputs) -> np.ndarray:
+    """U = Phi^T L (n x 6), with A = I + U U^T the augmented modal mass (report eq (3.11))."""
+    check_mass_properties(inputs.mass, inputs.com, inputs.inertia)
+    L = inertia_factor(spatial_inertia(inputs.mass, inputs.com, inputs.inertia))
+    return params.phi.T @ L
+
+
+def added_mass(params: PlantParams, inputs: PlantInputs) -> np.ndarray:
+    """A = I + Phi^T M_E Phi, dense (n x n): for tests and the reference only."""
+    M_E = spatial_inertia(inputs.mass, inputs.com, inputs.inertia)
+    return np.eye(params.n_modes) + params.phi.T @ M_E @ params.phi
+
+
+def _solve(diag: np.ndarray, U: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """(diag(diag) + U U^T)^-1 r by the Woodbury identity (diag > 0; U may be zero)."""
+    y = r / diag
+    if not U.any():
+        return y
+    W = U / diag[:, None]
+    cap = np.eye(U.shape[1]) + U.T @ W
+    return y - W @ np.linalg.solve(cap, U.T @ y)
+
+
+def velocity_wrench(params: PlantParams, inputs: PlantInputs, eta_dot: np.ndarray) -> np.ndarray:
+    """b(omega), the velocity-product wrench of the rigid robot (forces, moments about E)."""
+    if not params.velocity_terms or inputs.mass == 0.0 and not np.any(inputs.inertia):
+        return np.zeros(6)
+    w = params.phi[3:] @ eta_dot
+    c = np.asarray(inputs.com, dtype=float)
+    wwc = np.cross(w, np.cross(w, c))
+    force = inputs.mass * wwc
+    moment = np.cross(c, force)
+    if params.gyroscopic:
+        moment = moment + np.cross(w, inertia_tensor(inputs.inertia) @ w)
+    return np.concatenate([force, moment])
+
+
+def _forcing(params: PlantParams, inputs: PlantInputs, eta_dot: np.ndarray) -> np.ndarray:
+    w = np.asarray(inputs.wrench_ext, dtype=float) - velocity_wrench(params, inputs, eta_dot)
+    return params.phi.T @ w
+
+
+def _outputs(params: PlantParams, eta, eta_dot, eta_ddot) -> PlantOutputs:
+    phi = params.phi
+    return PlantOutputs(pose=phi @ eta, velocity=phi @ eta_dot, acceleration=phi @ eta_ddot,
+                        eta=eta, eta_dot=eta_dot, eta_ddot=eta_ddot)
+
+
+def _acceleration(params: PlantParams, U, f, eta, eta_dot) -> np.ndarray:
+    """A^-1 (f - D eta' - K eta): the acceleration under the forcing f."""
+    return _solve(np.ones(params.n_modes), U, f - params._d * eta_dot - params._k * eta)
+
+
+def _mass_props(inputs: PlantInputs) -> tuple:
+    return (float(inputs.mass), tuple(map(float, inputs.com)), tuple(map(float, inputs.inertia)))
+
+
+def initial_state(params: PlantParams, inputs: PlantInputs,
+                  eta0=None, eta_dot0=None) -> tuple[PlantState, PlantOutputs]:
+    """The arm at rest (or at ``eta0``, ``eta_dot0``) with the robot on it; the outputs
+    at t_0 with the acceleration under the initial wrench."""
+    n = params.n_modes
+    eta = np.zeros(n) if eta0 is None else np.array(eta0, dtype=float)
+    eta_dot = np.zeros(n) if eta_dot0 is None else np.array(eta_dot0, dtype=float)
+    U = added_mass_factor(params, inputs)
+    a = _acceleration(params, U, _forcing(params, inputs, eta_dot), eta, eta_dot)
+    return (PlantState(eta, eta_dot, U, _mass_props(inputs)),
+            _outputs(params, eta, eta_dot, a))
+
+
+def step(params: PlantParams, state: PlantState, inputs: PlantInputs, h: float) -> tuple[PlantState, PlantOutputs]:
+    """Advance from t_n to t_n + h with the inputs held (module docstring).
+
+    Parameters
+    ----------
+    params : PlantParams
+    state : PlantState
+        At t_n; not modified.
+    inputs : PlantInputs
+        Sampled at t_n and held over the step.
+    h : float
+        Step [s], > 0.
+
+    Returns
+    -------
+    state : PlantState
+        At t_n + h.
+    outputs : PlantOutputs
+        At t_n + h (the acceleration is the step's end value under the held inputs).
+    """
+    U = state.U
+    props = _mass_props(inputs)
+    if props != state.mass_props and state.steps % params.mass_update_interval == 0:
+        U = added_mass_factor(params, inputs)
+    else:
+        props = state.mass_props
+    eta, v = state.eta, state.eta_dot
+    f = _forcing(params, inputs, v)
+    a0 = _acceleration(params, U, f, eta, v)
+    d, k = params._d, params._k
+    eta_p = eta + h * v + 0.25 * h * h * a0
+    v_p = v + 0.5 * h * a0
+    diag = 1.0 + 0.5 * h * d + 0.25 * h * h * k
+    a1 = _solve(diag, U, f - d * v_p - k * eta_p)
+    eta1 = eta_p + 0.25 * h * h * a1
+    v1 = v_p + 0.5 * h * a1
+    return PlantState(eta1, v1, U, props, state.steps + 1), _outputs(params, eta1, v1, a1)
