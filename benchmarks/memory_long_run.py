@@ -128,7 +128,10 @@ def main(argv: list[str] | None = None) -> int:
     if stop < REFERENCE_STOP:
         ap.error(f"--hours must give at least {REFERENCE_STOP} s ({REFERENCE_STOP / 3600:.5f} h)")
 
-    print(f"machine: {platform.platform()}, {os.cpu_count()} CPUs, Python {platform.python_version()}", flush=True)
+    threads = ", ".join(f"{k}={os.environ[k]}" for k in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS")
+                        if k in os.environ) or "BLAS threads not set"
+    print(f"machine: {platform.platform()}, {os.cpu_count()} CPUs, Python {platform.python_version()}; "
+          f"{threads}; tree {ROOT}", flush=True)
     load, run = master_api()
     with tempfile.TemporaryDirectory(prefix="ves_memory_") as tmp:
         tmp = Path(tmp)
