@@ -27,7 +27,23 @@ Departures from the printed report
 
   Report eq (2.33) is likewise replaced by omega_dot = E theta_ddot + Edot theta_dot.
 
-All functions take and return numpy arrays; angles in rad.
+Wrenches
+--------
+A wrench is (F, M): force (N) then moment (N m), as a (6,) array, both expressed in one
+set of axes, the moment taken about one point. Two operations move it between frames
+(e.g. {S} and {P}, report C "Force Measurement"), and every component uses these two:
+
+* :func:`shift_wrench`, change of moment point: the same forces about another point,
+  ``M_B = M_A + r_BA x F`` with r_BA the vector from the new point B to the old point A;
+* :func:`rotate_wrench`, change of axes: ``(R F, R M)`` for the rotation R from the old
+  axes to the new ones (the moment point stays).
+
+A change of frame is a rotation and a shift, in either order as long as r is expressed in
+the axes the wrench has at that moment. :func:`shift_wrench_tuple` and
+:func:`rotate_wrench_tuple` are the same operations on tuples of floats, for the 2900 Hz
+loops where numpy's per-call cost on 3-vectors dominates (:mod:`.vec3`).
+
+All other functions take and return numpy arrays; angles in rad.
 """
 
 from __future__ import annotations
@@ -53,6 +69,10 @@ __all__ = [
     "twist_dot_from_pose_accels",
     "pose_rates_from_twist",
     "pose_accels_from_twist_dot",
+    "shift_wrench",
+    "rotate_wrench",
+    "shift_wrench_tuple",
+    "rotate_wrench_tuple",
 ]
 
 # |cos(beta)| below this makes E singular (gimbal lock at beta = +-90 deg); far
@@ -361,3 +381,85 @@ def pose_accels_from_twist_dot(pose, pose_rates, twist_dot) -> np.ndarray:
     out[:3] = twist_dot[:3]
     out[3:] = angle_accels_from_omega_dot(pose[3:6], pose_rates[3:6], twist_dot[3:6])
     return out
+
+
+def shift_wrench(W, r) -> np.ndarray:
+    """Change of moment point: the same wrench about another point.
+
+    Parameters
+    ----------
+    W : array_like, (6,)
+        (F, M): force, N, then moment about the old point A, N m.
+    r : array_like, (3,)
+        r_BA, the old point A seen from the new point B (p_A - p_B), m, in the axes of W.
+
+    Returns
+    -------
+    ndarray, (6,)
+        (F, M + r x F): the moment about B, same axes.
+    """
+    W = np.asarray(W, dtype=float)
+    F = W[:3]
+    return np.concatenate([F, W[3:] + np.cross(r, F)])
+
+
+def rotate_wrench(R, W) -> np.ndarray:
+    """Change of axes: the components of a wrench in another frame (same moment point).
+
+    Parameters
+    ----------
+    R : array_like, (3, 3)
+        Rotation from the wrench's axes to the new axes (e.g. R_PS maps {S} to {P}).
+    W : array_like, (6,)
+        (F, M), N and N m, in the old axes.
+
+    Returns
+    -------
+    ndarray, (6,)
+        (R F, R M), N and N m, in the new axes.
+    """
+    W = np.asarray(W, dtype=float)
+    R = np.asarray(R, dtype=float)
+    return np.concatenate([R @ W[:3], R @ W[3:]])
+
+
+def shift_wrench_tuple(W, r) -> tuple:
+    """:func:`shift_wrench` on plain floats.
+
+    Parameters
+    ----------
+    W : sequence of 6 floats
+        (Fx, Fy, Fz, Mx, My, Mz), N and N m, moment about the old point.
+    r : sequence of 3 floats
+        Old point from the new point, m, in the axes of W.
+
+    Returns
+    -------
+    tuple of 6 floats
+        The wrench about the new point.
+    """
+    fx, fy, fz, mx, my, mz = W
+    return (fx, fy, fz, mx + (r[1] * fz - r[2] * fy), my + (r[2] * fx - r[0] * fz),
+            mz + (r[0] * fy - r[1] * fx))
+
+
+def rotate_wrench_tuple(R, W) -> tuple:
+    """:func:`rotate_wrench` on plain floats.
+
+    Parameters
+    ----------
+    R : 3 rows of 3 floats
+        Rotation from the wrench's axes to the new axes.
+    W : sequence of 6 floats
+        (F, M), N and N m.
+
+    Returns
+    -------
+    tuple of 6 floats
+        (R F, R M).
+    """
+    r0, r1, r2 = R
+    fx, fy, fz, mx, my, mz = W
+    return (r0[0] * fx + r0[1] * fy + r0[2] * fz, r1[0] * fx + r1[1] * fy + r1[2] * fz,
+            r2[0] * fx + r2[1] * fy + r2[2] * fz, r0[0] * mx + r0[1] * my + r0[2] * mz,
+            r1[0] * mx + r1[1] * my + r1[2] * mz, r2[0] * mx + r2[1] * my + r2[2] * mz)

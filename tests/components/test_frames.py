@@ -187,3 +187,59 @@ def test_twist_round_trips_and_linear_pass_through():
 def test_gimbal_lock_refused():
     with pytest.raises(ValueError, match="beta"):
         fr.angle_rates_from_omega([0.0, math.pi / 2, 0.0], [0.0, 0.0, 1.0])
+
+
+# --- wrenches ---------------------------------------------------------------------------
+
+def test_shift_wrench_moves_the_moment_point():
+    # A force F at a point P (a pure force about P): about any point B its moment is
+    # (P - B) x F, written out component by component here. The power of a wrench on a
+    # rigid-body twist (v_B, omega) is F . v_B + M_B . omega whichever point it is taken
+    # about (v_B = v_A + omega x (B - A)): the invariant the shift must keep.
+    rng = np.random.default_rng(RNG_SEED + 20)
+    for _ in range(100):
+        F = rng.normal(size=3)
+        P, B = rng.normal(size=3), rng.normal(size=3)
+        W_P = np.concatenate([F, np.zeros(3)])
+        r = P - B
+        expected = [r[1] * F[2] - r[2] * F[1], r[2] * F[0] - r[0] * F[2], r[0] * F[1] - r[1] * F[0]]
+        W_B = fr.shift_wrench(W_P, r)
+        np.testing.assert_array_equal(W_B[:3], F)
+        np.testing.assert_allclose(W_B[3:], expected, rtol=0, atol=1e-14)
+        M_A = rng.normal(size=3)
+        A = rng.normal(size=3)
+        W_A = np.concatenate([F, M_A])
+        v_A, w = rng.normal(size=3), rng.normal(size=3)
+        v_B = v_A + np.cross(w, B - A)
+        W_B = fr.shift_wrench(W_A, A - B)
+        assert W_B[:3] @ v_B + W_B[3:] @ w == pytest.approx(W_A[:3] @ v_A + W_A[3:] @ w, abs=1e-12)
+        # back again
+        np.testing.assert_allclose(fr.shift_wrench(W_B, B - A), W_A, rtol=0, atol=1e-14)
+
+
+def test_rotate_wrench_changes_the_axes_of_force_and_moment():
+    rng = np.random.default_rng(RNG_SEED + 21)
+    for _ in range(50):
+        R = Rotation.random(random_state=rng).as_matrix()
+        W = rng.normal(size=6)
+        out = fr.rotate_wrench(R, W)
+        np.testing.assert_allclose(out, np.concatenate([R @ W[:3], R @ W[3:]]), rtol=0, atol=1e-15)
+        np.testing.assert_allclose(fr.rotate_wrench(R.T, out), W, rtol=0, atol=1e-14)
+        # a change of frame: rotating then shifting by r expressed in the new axes is
+        # shifting by R^T r in the old axes, then rotating
+        r = rng.normal(size=3)
+        np.testing.assert_allclose(fr.shift_wrench(fr.rotate_wrench(R, W), r),
+                                   fr.rotate_wrench(R, fr.shift_wrench(W, R.T @ r)), rtol=0, atol=1e-13)
+
+
+def test_tuple_and_array_wrench_transforms_agree():
+    # the 2900 Hz robot core uses the tuple path: it must be the same operation (the shift
+    # bit for bit; numpy's matrix product may sum the rotation in another order: 1e-13)
+    rng = np.random.default_rng(RNG_SEED + 22)
+    for _ in range(200):
+        R = Rotation.random(random_state=rng).as_matrix()
+        W, r = rng.normal(size=6) * 100.0, rng.normal(size=3)
+        Rt = tuple(tuple(float(x) for x in row) for row in R)
+        np.testing.assert_array_equal(np.array(fr.shift_wrench_tuple(W.tolist(), r.tolist())), fr.shift_wrench(W, r))
+        np.testing.assert_allclose(np.array(fr.rotate_wrench_tuple(Rt, W.tolist())), fr.rotate_wrench(R, W),
+                                   rtol=0, atol=1e-13)
