@@ -11,13 +11,18 @@ description, start). The same table serves three purposes:
   pythonfmu's own XML writer cannot express;
 - the docs' variable tables are generated from the built model descriptions.
 
-Adapters only map variables to a physics core: ``initialize`` builds the core's parameters
-and rest state from the parameter and input values, ``advance`` steps the core. No physics
-here.
+Adapters only map variables to a physics core. Every core has the calling convention of
+docs/CONVENTIONS.md (``initial_state(params, inputs) -> (state, outputs)``,
+``step(params, state, inputs, h) -> (state, outputs)``), so one generic adapter,
+:class:`CoreAdapter`, serves them: an adapter declares which FMI variable feeds each field
+of the core's inputs and which FMI variable each output field fills, and builds the core's
+parameters from the parameter values (``parameters``). No physics here.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from fractions import Fraction
 
 import numpy as np
 
@@ -69,11 +74,20 @@ def _plain(value):
     return value
 
 
+# Element labels and units of the shared vector kinds (DESIGN 5): descriptions read
+# "<what> (<label>)", so the labels are part of every FMU's documented interface.
 POSE_LABELS = ["x", "y", "z", "alpha", "beta", "gamma"]
 POSE_UNITS = ["m", "m", "m", "rad", "rad", "rad"]
 TWIST_UNITS = ["m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s"]
 TWIST_DOT_UNITS = ["m/s2", "m/s2", "m/s2", "rad/s2", "rad/s2", "rad/s2"]
-TWIST_LABELS = ["vx", "vy", "vz", "omega_x", "omega_y", "omega_z"]
+#: twist (v, omega): omega the angular velocity vector, not angle rates
+TWIST_LABELS = ["vx", "vy", "vz", "wx", "wy", "wz"]
+#: twist derivative (a, omega_dot)
+TWIST_DOT_LABELS = ["ax", "ay", "az", "dwx", "dwy", "dwz"]
+#: a point or a centre of mass
+XYZ_LABELS = ["x", "y", "z"]
+#: inertia tensor elements (DESIGN 5 order)
+INERTIA_LABELS = ["Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz"]
 POSE_RATE_UNITS = ["m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s"]     # coordinate rates
 POSE_ACCEL_UNITS = ["m/s2", "m/s2", "m/s2", "rad/s2", "rad/s2", "rad/s2"]
 WRENCH_UNITS = ["N", "N", "N", "N.m", "N.m", "N.m"]
@@ -92,7 +106,9 @@ class VesAdapter:
     """Base class of every VES FMU adapter, independent of the FMI version.
 
     Subclasses set ``VARIABLES`` (a list of ``Var``), ``MODEL_NAME``, ``DESCRIPTION``,
-    ``DEFAULT_STEP`` and implement ``initialize()`` and ``advance(t, h)``. The FMU build
+    ``DEFAULT_STEP`` and implement ``initialize()`` and ``advance(t, h)``; an adapter of a
+    core with the standard calling convention derives from :class:`CoreAdapter`, which
+    implements both. The FMU build
     combines an adapter with ``Fmi2Methods`` and pythonfmu's ``Fmi2Slave`` (FMI 2.0) or
     with ``Fmi3Methods`` and pythonfmu3's ``Fmi3Slave`` (FMI 3.0); this module imports
     neither, so each FMU needs only its own runtime.
@@ -205,6 +221,136 @@ class VesAdapter:
             self._s[vr] = str(v)
         if self._in_init:
             self._needs_init = True
+
+
+#: Value of a :attr:`CoreAdapter.INPUT_MAP` entry: the field receives the step's start time
+#: t (0 at initialization), not an FMI variable.
+START_TIME = "<start time>"
+
+
+class CoreAdapter(VesAdapter):
+    """Adapter of a core with the standard calling convention (docs/CONVENTIONS.md).
+
+    Subclasses set, besides :class:`VesAdapter`'s attributes:
+
+    ``CORE``
+        The core module: ``initial_state(params, inputs) -> (state, outputs)`` and
+        ``step(params, state, inputs, h) -> (state, outputs)``.
+    ``INPUTS``
+        The core's inputs class (a NamedTuple or dataclass built from keywords).
+    ``INPUT_MAP``
+        ``{input field: FMI variable}``; a vector variable is named without its index
+        (``"leg.command"`` for ``leg.command[1]..[n]``, read as a float array), a scalar
+        by its name (read as float, int, bool or str by its kind); :data:`START_TIME`
+        gives the field the step's start time.
+    ``OUTPUT_MAP``
+        ``{output field: FMI variable}``, named the same way. An output shorter than its
+        vector fills the first elements and zeros the rest (a robot with fewer joints
+        than the FMU has slots).
+    ``PERIOD_DEPENDENT``
+        True when the parameters depend on the communication step (a discretisation at
+        the control period): they are built for ``DEFAULT_STEP`` at initialization and,
+        when the first ``doStep`` brings another step, built again for it together with
+        a new initial state. A later change of step is the core's to refuse.
+
+    and implement :meth:`parameters`. The adapter owns the core's ``params`` and
+    ``state`` (one per FMU instance) and keeps the latest outputs in ``last_outputs``.
+    """
+
+    CORE = None
+    INPUTS = None
+    INPUT_MAP: dict[str, str] = {}
+    OUTPUT_MAP: dict[str, str] = {}
+    PERIOD_DEPENDENT = False
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self._input_plan = [(field, self._slot(name)) for field, name in self.INPUT_MAP.items()]
+        # a NamedTuple whose fields the map names in order is built positionally (cheaper)
+        self._positional = tuple(self.INPUT_MAP) == tuple(getattr(self.INPUTS, "_fields", ()))
+        self._output_plan = [(field, self._slot(name)) for field, name in self.OUTPUT_MAP.items()]
+        self._steps = 0
+
+    def _slot(self, name: str):
+        """(first value reference, length or None for a scalar, kind) of a variable."""
+        if name == START_TIME:
+            return None
+        if name in self._index:
+            i = self._index[name]
+            return i, None, self._kind[i]
+        i = self._index[f"{name}[1]"]
+        n = 1
+        while f"{name}[{n + 1}]" in self._index:
+            n += 1
+        return i, n, self._kind[i]
+
+    # -- to implement ------------------------------------------------------------------------
+    def parameters(self, period_s: float):
+        """The core's parameters from the parameter values.
+
+        Parameters
+        ----------
+        period_s : float
+            The communication step the core will be stepped with, s: ``DEFAULT_STEP``
+            during initialization, the actual step when ``PERIOD_DEPENDENT`` parameters
+            are rebuilt at the first ``doStep``. Cores that take the step per call
+            ignore it.
+        """
+        raise NotImplementedError
+
+    # -- variable mapping --------------------------------------------------------------------
+    def inputs(self, t: float):
+        """The core's inputs from the input variables; ``t`` the step's start time, s."""
+        x = self._x
+        values = []
+        for _, slot in self._input_plan:
+            if slot is None:
+                values.append(t)
+                continue
+            i, n, kind = slot
+            if n is not None:
+                values.append(x[i:i + n].copy())
+            elif kind == "string":
+                values.append(self._s[i])
+            elif kind == "boolean":
+                values.append(bool(x[i]))
+            elif kind == "integer":
+                values.append(int(round(x[i])))
+            else:
+                values.append(float(x[i]))
+        if self._positional:
+            return self.INPUTS(*values)
+        return self.INPUTS(**{field: v for (field, _), v in zip(self._input_plan, values)})
+
+    def publish(self, outputs) -> None:
+        """Write the core's outputs to the output variables."""
+        x = self._x
+        for field, (i, n, _) in self._output_plan:
+            v = getattr(outputs, field)
+            if n is None:
+                x[i] = float(v)
+                continue
+            k = len(v)
+            x[i:i + k] = v
+            if k < n:
+                x[i + k:i + n] = 0.0
+
+    # -- lifecycle ---------------------------------------------------------------------------
+    def initialize(self) -> None:
+        self.period_s = float(Fraction(self.DEFAULT_STEP))
+        self.params = self.parameters(self.period_s)
+        self.state, self.last_outputs = self.CORE.initial_state(self.params, self.inputs(0.0))
+        self._steps = 0
+        self.publish(self.last_outputs)
+
+    def advance(self, t: float, h: float) -> None:
+        if self.PERIOD_DEPENDENT and not self._steps and not math.isclose(h, self.period_s, rel_tol=1e-9):
+            self.period_s = h
+            self.params = self.parameters(h)
+            self.state, _ = self.CORE.initial_state(self.params, self.inputs(t))
+        self.state, self.last_outputs = self.CORE.step(self.params, self.state, self.inputs(t), h)
+        self._steps += 1
+        self.publish(self.last_outputs)
 
 
 class Fmi2Methods:
