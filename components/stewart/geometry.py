@@ -44,6 +44,7 @@ from pathlib import Path
 import numpy as np
 
 from ..units import INCH_M
+from . import kinematics
 
 __all__ = [
     "StewartGeometry",
@@ -436,9 +437,6 @@ def load_geometry(path=None) -> StewartGeometry:
 
 def _check_home(geom: StewartGeometry, rd: _Reader) -> None:
     """The home pose must itself pass every geometric safety limit."""
-    # Imported here: kinematics imports this module.
-    from . import kinematics
-
     home = geom.home_pose
     lengths = kinematics.inverse_kinematics(geom, home)
     if np.any(lengths < geom.leg_min_m) or np.any(lengths > geom.leg_max_m):

@@ -1,7 +1,11 @@
 """Inverse and forward kinematics of the 6-6 Stewart platform (report 2.5, appendix C).
 
-All functions are pure functions of a :class:`~.geometry.StewartGeometry` and one
-pose at a time. Poses are (x, y, z, alpha, beta, gamma) of {P} in {I} with
+All functions are pure functions of a platform geometry (:class:`PlatformGeometry`:
+what they read of a :class:`~.geometry.StewartGeometry`) and one pose at a time. This
+module does not import :mod:`.geometry`: the geometry file's loader checks its home pose
+with these functions, so the dependency runs one way, geometry -> kinematics.
+
+Poses are (x, y, z, alpha, beta, gamma) of {P} in {I} with
 R = Rz(gamma) Ry(beta) Rx(alpha) (report eq (2.19), see :mod:`..frames`); twists
 are (v, omega) with omega in {I}; twist derivatives are (a, omega_dot) in {I}.
 
@@ -50,13 +54,14 @@ handful of (6,3)/(6,6) arrays and no Python loops over legs.
 from __future__ import annotations
 
 import math
+from typing import Protocol
 
 import numpy as np
 
 from ..frames import euler_rate_matrix, rotation_xyz
-from .geometry import StewartGeometry
 
 __all__ = [
+    "PlatformGeometry",
     "KinematicsError",
     "leg_vectors",
     "inverse_kinematics",
@@ -71,6 +76,24 @@ __all__ = [
     "adjacent_leg_distances",
     "segment_distances",
 ]
+
+
+class PlatformGeometry(Protocol):
+    """What the kinematics reads of a platform geometry (a ``StewartGeometry`` has it).
+
+    Attributes
+    ----------
+    base_joints : ndarray, (6, 3)
+        B_i, universal-joint centres in {I}, m.
+    platform_joints : ndarray, (6, 3)
+        P_i, spherical-joint centres in {P}, m.
+    home_pose : ndarray, (6,)
+        The default starting pose of :func:`forward_kinematics`, m and rad.
+    """
+
+    base_joints: np.ndarray
+    platform_joints: np.ndarray
+    home_pose: np.ndarray
 
 
 class KinematicsError(ValueError):
@@ -97,7 +120,7 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return out
 
 
-def _legs(geom: StewartGeometry, pose):
+def _legs(geom: PlatformGeometry, pose):
     """R (3,3), r_i = R P_i (6,3) and l_i (6,3) for a pose."""
     R = rotation_xyz(pose[3:6])
     r = geom.platform_joints @ R.T
@@ -105,12 +128,12 @@ def _legs(geom: StewartGeometry, pose):
     return R, r, l
 
 
-def leg_vectors(geom: StewartGeometry, pose) -> np.ndarray:
+def leg_vectors(geom: PlatformGeometry, pose) -> np.ndarray:
     """Leg vectors l_i = p + R P_i - B_i in {I} (report eqs (2.18), (2.20), C.11).
 
     Parameters
     ----------
-    geom : StewartGeometry
+    geom : PlatformGeometry
     pose : array_like, (6,)
         x, y, z [m], alpha, beta, gamma [rad].
 
@@ -121,12 +144,12 @@ def leg_vectors(geom: StewartGeometry, pose) -> np.ndarray:
     return _legs(geom, pose)[2]
 
 
-def inverse_kinematics(geom: StewartGeometry, pose) -> np.ndarray:
+def inverse_kinematics(geom: PlatformGeometry, pose) -> np.ndarray:
     """Leg lengths for a pose (report C.11-C.12).
 
     Parameters
     ----------
-    geom : StewartGeometry
+    geom : PlatformGeometry
     pose : array_like, (6,), m and rad
 
     Returns
@@ -137,12 +160,12 @@ def inverse_kinematics(geom: StewartGeometry, pose) -> np.ndarray:
     return np.sqrt(np.sum(l * l, axis=1))
 
 
-def newton_raphson_jacobian(geom: StewartGeometry, pose) -> np.ndarray:
+def newton_raphson_jacobian(geom: PlatformGeometry, pose) -> np.ndarray:
     """J_NR = df/dX of f_i = |l_i|^2 - L_i^2 in Euler coordinates (report eq (2.23)).
 
     Parameters
     ----------
-    geom : StewartGeometry
+    geom : PlatformGeometry
     pose : array_like, (6,)
 
     Returns
@@ -163,13 +186,13 @@ _ROUNDOFF_STEP = 1e-14
 
 
 def forward_kinematics(
-    geom: StewartGeometry, lengths, guess=None, tol: float = 1e-12, max_iter: int = 50
+    geom: PlatformGeometry, lengths, guess=None, tol: float = 1e-12, max_iter: int = 50
 ) -> np.ndarray:
     """Pose from leg lengths by Newton-Raphson (report eqs (2.22)-(2.23)).
 
     Parameters
     ----------
-    geom : StewartGeometry
+    geom : PlatformGeometry
     lengths : array_like, (6,)
         Leg lengths, m.
     guess : array_like, (6,), optional
@@ -231,12 +254,12 @@ def forward_kinematics(
     )
 
 
-def inverse_jacobian(geom: StewartGeometry, pose) -> np.ndarray:
+def inverse_jacobian(geom: PlatformGeometry, pose) -> np.ndarray:
     """Map from twist (v, omega in {I}) to leg rates (report eq (2.29), omega in {I}).
 
     Parameters
     ----------
-    geom : StewartGeometry
+    geom : PlatformGeometry
     pose : array_like, (6,)
 
     Returns
@@ -252,12 +275,12 @@ def inverse_jacobian(geom: StewartGeometry, pose) -> np.ndarray:
     return J
 
 
-def inverse_velocity(geom: StewartGeometry, pose, twist) -> np.ndarray:
+def inverse_velocity(geom: PlatformGeometry, pose, twist) -> np.ndarray:
     """Leg rates Ldot = J^-1 twist (inverse of report eq (2.24)).
 
     Parameters
     ----------
-    geom : StewartGeometry
+    geom : PlatformGeometry
     pose : array_like, (6,)
     twist : array_like, (6,)
         (v [m/s], omega [rad/s]) in {I}.
@@ -276,12 +299,12 @@ def _solve(A: np.ndarray, b: np.ndarray, what: str) -> np.ndarray:
         raise KinematicsError(f"{what}: inverse Jacobian singular") from None
 
 
-def forward_velocity(geom: StewartGeometry, pose, lengths_dot) -> np.ndarray:
+def forward_velocity(geom: PlatformGeometry, pose, lengths_dot) -> np.ndarray:
     """Twist from leg rates (report eq (2.24)), solving J^-1 twist = Ldot.
 
     Parameters
     ----------
-    geom : StewartGeometry
+    geom : PlatformGeometry
     pose : array_like, (6,)
         Current pose (e.g. from :func:`forward_kinematics`).
     lengths_dot : array_like, (6,), m/s
@@ -295,7 +318,7 @@ def forward_velocity(geom: StewartGeometry, pose, lengths_dot) -> np.ndarray:
     )
 
 
-def _accel_terms(geom: StewartGeometry, pose, twist):
+def _accel_terms(geom: PlatformGeometry, pose, twist):
     """Inverse Jacobian and the velocity-product term c of the acceleration relation.
 
     J^-1 twist_dot = Lddot + c, c_i = (Ldot_i^2 - |ldot_i|^2 - l_i.(w x (w x r_i))) / L_i.
@@ -317,12 +340,12 @@ def _accel_terms(geom: StewartGeometry, pose, twist):
     return J, c
 
 
-def inverse_acceleration(geom: StewartGeometry, pose, twist, twist_dot) -> np.ndarray:
+def inverse_acceleration(geom: PlatformGeometry, pose, twist, twist_dot) -> np.ndarray:
     """Leg accelerations (report eq (2.31), redone in vector form with every term).
 
     Parameters
     ----------
-    geom : StewartGeometry
+    geom : PlatformGeometry
     pose : array_like, (6,)
     twist : array_like, (6,)
         (v, omega) in {I}, m/s and rad/s.
@@ -337,12 +360,12 @@ def inverse_acceleration(geom: StewartGeometry, pose, twist, twist_dot) -> np.nd
     return J @ np.asarray(twist_dot, dtype=float) - c
 
 
-def forward_acceleration(geom: StewartGeometry, pose, twist, lengths_ddot) -> np.ndarray:
+def forward_acceleration(geom: PlatformGeometry, pose, twist, lengths_ddot) -> np.ndarray:
     """Twist derivative from leg accelerations (report eqs (2.32)-(2.34), vector form).
 
     Parameters
     ----------
-    geom : StewartGeometry
+    geom : PlatformGeometry
     pose : array_like, (6,)
     twist : array_like, (6,)
         (v, omega) in {I} (e.g. from :func:`forward_velocity`).
@@ -356,12 +379,12 @@ def forward_acceleration(geom: StewartGeometry, pose, twist, lengths_ddot) -> np
     return _solve(J, np.asarray(lengths_ddot, dtype=float) + c, "forward acceleration")
 
 
-def joint_angles(geom: StewartGeometry, pose) -> tuple[np.ndarray, np.ndarray]:
+def joint_angles(geom: PlatformGeometry, pose) -> tuple[np.ndarray, np.ndarray]:
     """Angles of the legs at their joints (report C, Joint Limits).
 
     Parameters
     ----------
-    geom : StewartGeometry
+    geom : PlatformGeometry
     pose : array_like, (6,)
 
     Returns
@@ -418,12 +441,12 @@ def segment_distances(p1, q1, p2, q2) -> np.ndarray:
     return np.sqrt(np.sum(diff * diff, axis=1))
 
 
-def adjacent_leg_distances(geom: StewartGeometry, pose) -> np.ndarray:
+def adjacent_leg_distances(geom: PlatformGeometry, pose) -> np.ndarray:
     """Minimum distance between the axes of adjacent legs (report C, Collide).
 
     Parameters
     ----------
-    geom : StewartGeometry
+    geom : PlatformGeometry
     pose : array_like, (6,)
 
     Returns
