@@ -12,7 +12,9 @@ the result files and plots), and the size of the files.
 
 Then runs the same scenario for 3 s and checks that the first 3 s of the long run's
 results.csv are identical, byte for byte, to the 3 s run's results.csv (same header,
-same rows): a long run must not change what is computed. Exit code 1 if they differ.
+same rows): a long run must not change what is computed. Exit code 1 if they differ, 3
+if the long run ended early (an FMU failed or a stop condition held; the numbers are
+then those of the part that ran), else 0.
 
 The check reads results.csv from disk (only its first rows), so it works whether the
 master keeps the results in memory or streams them to the file. A short smoke run:
@@ -118,6 +120,20 @@ def first_lines(path: Path, n: int) -> list[str]:
     return out
 
 
+def csv_extent(path: Path) -> tuple[int, str]:
+    """(data rows, time of the last row) of a results.csv, reading it in chunks."""
+    rows, last = -1, b""
+    with open(path, "rb") as f:
+        tail = b""
+        while chunk := f.read(1 << 22):
+            rows += chunk.count(b"\n")
+            tail = (tail + chunk)[-4096:]
+    lines = tail.rstrip(b"\n").rsplit(b"\n", 1)
+    if rows > 0 and lines:
+        last = lines[-1].split(b",", 1)[0]
+    return max(rows, 0), last.decode() or "-"
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--hours", type=float, default=1.0, help="simulated hours (default 1; 0.01 for a smoke run)")
@@ -158,6 +174,9 @@ def main(argv: list[str] | None = None) -> int:
               + (f"; resident now {now:.1f} MiB" if now is not None else ""))
         if error is not None:
             print(f"the run ended early: {type(error).__name__}: {error}")
+        rows, last = csv_extent(out_long / "results.csv")
+        print(f"results.csv: {rows} rows, last t = {last} s "
+              f"({'complete' if rows == int(stop * 100) + 1 else f'of {int(stop * 100) + 1} planned'})")
         for f in sorted(out_long.iterdir()):
             print(f"  {f.name:24s} {f.stat().st_size / 2**20:10.2f} MiB")
 
@@ -184,7 +203,9 @@ def main(argv: list[str] | None = None) -> int:
             same = False
         if args.out is None:
             shutil.rmtree(out_long, ignore_errors=True)
-    return 0 if same else 1
+    if not same:
+        return 1
+    return 3 if error is not None else 0
 
 
 if __name__ == "__main__":
