@@ -6,8 +6,8 @@ Usage::
 
 Times :func:`components.robot.dynamics.newton_euler`, :func:`~components.robot.model.mass_properties`,
 :func:`~components.robot.dynamics.static_wrench`, :func:`~components.robot.trajectory.evaluate`
-and the whole :func:`components.robot.core.robot_outputs` for each built-in robot on a
-moving, tilted platform, and prints microseconds per call and the CPU seconds one
+and a whole :func:`components.robot.core.step` for each built-in robot on a moving,
+tilted platform, and prints microseconds per call and the CPU seconds one
 simulated second costs at 2900 Hz.
 """
 from __future__ import annotations
@@ -42,18 +42,19 @@ def main(argv=None) -> None:
                                   + [trajectory.hold(0.1)] * (model.load_robot(name).n - 1))
         m = params.model
         q, qd, qdd = trajectory.evaluate(params.trajectory, 2.0)
+        state = core.RobotState(2.0)
         rows = {
             "newton_euler": lambda: dynamics.newton_euler(m, q, qd, qdd, tw[3:], twd[3:], twd[:3]),
             "mass_properties": lambda: model.mass_properties(m, q),
             "static_wrench": lambda: dynamics.static_wrench(m, q),
             "trajectory.evaluate": lambda: trajectory.evaluate(params.trajectory, 2.0),
-            "robot_outputs": lambda: core.robot_outputs(params, 2.0, pose, tw, twd),
+            "core.step": lambda: core.step(params, state, core.RobotInputs(2.0, pose, tw, twd), 1 / RATE_HZ),
         }
         print(f"{name} (n = {m.n})")
         for label, fn in rows.items():
             us = _time(fn, args.calls)
             extra = f"   {us * 1e-6 * RATE_HZ:.2f} s CPU per simulated s at {RATE_HZ} Hz" \
-                if label == "robot_outputs" else ""
+                if label == "core.step" else ""
             print(f"  {label:22s} {us:8.1f} us{extra}")
 
 

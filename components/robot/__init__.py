@@ -3,11 +3,12 @@
 ``model``: robot data files (modified DH, mass data; built-in PUMA 560 and DOSS) and
 kinematics/mass properties; ``trajectory``: joint motions (report 3 quintic paths);
 ``dynamics``: Newton-Euler on a moving base and the closed-form static wrench;
-``core``: the robot on the platform and its plates, the wrench on the sensor.
+``core``: the robot on the platform and its plates, the wrench on the sensor
+(``initial_state``/``step``, docs/CONVENTIONS.md).
 """
 
-from .core import RobotOutputs, RobotParams, make_params, robot_outputs
-from .dynamics import STANDARD_GRAVITY, newton_euler, static_wrench
+from .core import RobotInputs, RobotOutputs, RobotParams, RobotState, initial_state, make_params, outputs_at, step
+from .dynamics import STANDARD_GRAVITY, gravity_wrench, newton_euler, static_wrench
 from .model import (
     BUILTIN_ROBOTS,
     Body,
@@ -30,9 +31,9 @@ from .trajectory import (
 )
 
 __all__ = [
-    "BUILTIN_ROBOTS", "Body", "Joint", "JointMotion", "JointTrajectory", "RobotModel",
-    "RobotOutputs", "RobotParams", "STANDARD_GRAVITY", "TrajectoryError", "evaluate",
-    "hold", "link_transforms", "load_robot", "make_params", "make_trajectory",
-    "mass_properties", "newton_euler", "quintic", "ramp", "robot_outputs", "sine",
-    "static_wrench",
+    "BUILTIN_ROBOTS", "Body", "Joint", "JointMotion", "JointTrajectory", "RobotInputs",
+    "RobotModel", "RobotOutputs", "RobotParams", "RobotState", "STANDARD_GRAVITY",
+    "TrajectoryError", "evaluate", "gravity_wrench", "hold", "initial_state", "link_transforms",
+    "load_robot", "make_params", "make_trajectory", "mass_properties", "newton_euler",
+    "outputs_at", "quintic", "ramp", "sine", "static_wrench", "step",
 ]

@@ -22,42 +22,40 @@ Everything is computed in the axes of {P} (= the axes of {F}); the platform pose
 only through its orientation (gravity's direction) and the twist and twist derivative
 (DESIGN 5: linear then angular, in {I}, omega the angular-velocity vector; the linear
 part of the twist derivative is the acceleration of the {P} origin). Gravity is 9.81
-m/s^2 along -Z of {I} or off.
+m/s^2 along -Z of {I} or off. Wrenches change moment point and axes only through
+:func:`..frames.shift_wrench_tuple` and :func:`..frames.rotate_wrench_tuple`; every
+static wrench is :func:`.dynamics.gravity_wrench` (report B.4).
 
-State: the robot has none. Its joint motion is a prescribed function of time (report
-2.1: the robot control block computes each joint's angle, rate and acceleration at
-every time step) and everything else is an algebraic function of the inputs at that
-instant, so instead of the ``State`` and ``step`` of docs/CONVENTIONS.md the core is
-the pure function :func:`robot_outputs` of the parameters, the time and the inputs. An
-FMU adapter keeps only the time.
+Calling convention (docs/CONVENTIONS.md): :func:`initial_state` and :func:`step`. The
+robot's joint motion is a prescribed function of time (report 2.1: the robot control
+block computes each joint's angle, rate and acceleration at every time step) and
+everything else is an algebraic function of the inputs at that instant
+(:func:`outputs_at`), so :class:`RobotState` holds only the time its outputs are valid
+at. A step from t to t + h takes the start time t in its inputs (with the base motion
+sampled at t) and evaluates the robot at t + h, computed once from t and h: time is
+never accumulated.
 
-Cost: about 150 us per call for either robot on a current x86 core
-(``analysis/robot_cost.py``), about 0.45 s of CPU per simulated second at 2900 Hz; the
-largest parts are Newton-Euler (35-60 us) and the mass properties (about 65 us); the
-plates are precomputed as one rigid body in :class:`RobotParams`.
+Cost: the plates are precomputed as one rigid body in :class:`RobotParams`, and the
+per-call work (Newton-Euler, the mass properties, the plates) runs on plain floats
+(:mod:`..vec3`); ``analysis/robot_cost.py`` and ``benchmarks/`` measure it.
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
-from ..frames import rotation_xyz
+from ..frames import rotate_wrench_tuple, rotation_xyz, shift_wrench_tuple
 from ..stewart.mounting import Mounting, load_mounting
-from .dynamics import STANDARD_GRAVITY, _cross, _mtv, _mv, _point_accel, newton_euler
+from ..vec3 import as_tuple, as_tuple33, cross, mat_t_vec, mat_vec, point_acceleration
+from .dynamics import STANDARD_GRAVITY, gravity_wrench, newton_euler
 from .model import RobotModel, inertia_to_vector, load_robot, mass_properties
 from .trajectory import JointTrajectory, evaluate, hold, make_trajectory
 
-__all__ = ["RobotParams", "RobotOutputs", "make_params", "robot_outputs"]
-
-
-def _t3(v) -> tuple:
-    return tuple(float(x) for x in v)
-
-
-def _t33(m) -> tuple:
-    return tuple(_t3(r) for r in m)
+__all__ = ["RobotParams", "RobotInputs", "RobotState", "RobotOutputs", "make_params",
+           "initial_state", "step", "outputs_at"]
 
 
 def _scaled_plate(body, mass, name):
@@ -137,7 +135,8 @@ class RobotParams:
         r_f = np.asarray(mt.flange_origin_P, dtype=float)
         R_SP = np.asarray(mt.R_PS, dtype=float).T
         object.__setattr__(self, "_plates", (
-            float(m), _t3(c), _t33(inertia), _t3(r_f), _t3(r_f - s), _t3(c - s), _t33(R_SP),
+            float(m), as_tuple(c), as_tuple33(inertia), as_tuple(r_f), as_tuple(r_f - s),
+            as_tuple(c - s), as_tuple33(R_SP),
         ))
 
     @property
@@ -173,9 +172,45 @@ def make_params(robot="puma560", motions=None, mounting=None, *, gravity=True,
                        adapter_plate_mass_kg=adapter_plate_mass_kg, gravity=bool(gravity))
 
 
+class RobotInputs(NamedTuple):
+    """Inputs of a step (or of the initial state), sampled at its start time.
+
+    Attributes
+    ----------
+    time_s : float
+        Start time t of the step (the time of the initial state), s.
+    base_pose : array_like, (6,)
+        (x, y, z, alpha, beta, gamma) of {P} in {I}, m and rad; R = Rz Ry Rx.
+    base_twist : array_like, (6,)
+        (v, omega) of {P} in {I}: velocity of its origin (m/s) and angular velocity
+        vector (rad/s), both in {I}.
+    base_twist_dot : array_like, (6,)
+        (a, omega_dot): acceleration of the {P} origin (m/s^2) and angular acceleration
+        (rad/s^2), both in {I}.
+    """
+
+    time_s: float
+    base_pose: np.ndarray
+    base_twist: np.ndarray
+    base_twist_dot: np.ndarray
+
+
+@dataclass(frozen=True)
+class RobotState:
+    """State of the robot core: only the time its outputs are valid at (module doc).
+
+    Attributes
+    ----------
+    time_s : float
+        s; t + h after a step from t, computed once from the inputs' start time.
+    """
+
+    time_s: float
+
+
 @dataclass(frozen=True, eq=False)
 class RobotOutputs:
-    """Outputs of :func:`robot_outputs` (DESIGN 5 robot FMU outputs).
+    """Outputs of the robot core (DESIGN 5 robot FMU outputs).
 
     Attributes
     ----------
@@ -219,8 +254,56 @@ def _vec6(name, v):
     return a
 
 
-def robot_outputs(params: RobotParams, t: float, platform_pose, twist, twist_dot) -> RobotOutputs:
+def initial_state(params: RobotParams, inputs: RobotInputs) -> tuple[RobotState, RobotOutputs]:
+    """The robot at the initial time, on the platform in the initial motion state.
+
+    Parameters
+    ----------
+    params : RobotParams
+    inputs : RobotInputs
+        ``time_s`` the initial time, s, and the initial base motion.
+
+    Returns
+    -------
+    state : RobotState
+    outputs : RobotOutputs
+        At ``inputs.time_s``.
+    """
+    out = outputs_at(params, inputs.time_s, inputs.base_pose, inputs.base_twist, inputs.base_twist_dot)
+    return RobotState(inputs.time_s), out
+
+
+def step(params: RobotParams, state: RobotState, inputs: RobotInputs,
+         h: float) -> tuple[RobotState, RobotOutputs]:
+    """One step from t = ``inputs.time_s`` to t + h.
+
+    Parameters
+    ----------
+    params : RobotParams
+    state : RobotState
+        State at t (its time is not read: the inputs carry t, so time never accumulates).
+    inputs : RobotInputs
+        Start time t and the base motion sampled at t, held over the step.
+    h : float
+        Step, s.
+
+    Returns
+    -------
+    state : RobotState
+        At t + h.
+    outputs : RobotOutputs
+        The joint state at t + h on the base motion sampled at t.
+    """
+    t1 = inputs.time_s + h
+    out = outputs_at(params, t1, inputs.base_pose, inputs.base_twist, inputs.base_twist_dot)
+    return RobotState(t1), out
+
+
+def outputs_at(params: RobotParams, t: float, platform_pose, twist, twist_dot) -> RobotOutputs:
     """The robot's outputs at time t on the platform in the given motion state.
+
+    The building block of :func:`initial_state` and :func:`step` (and of the monolithic
+    reference, which evaluates the robot at any base motion).
 
     Parameters
     ----------
@@ -230,11 +313,9 @@ def robot_outputs(params: RobotParams, t: float, platform_pose, twist, twist_dot
     platform_pose : array_like, (6,)
         (x, y, z, alpha, beta, gamma) of {P} in {I}, m and rad; R = Rz Ry Rx.
     twist : array_like, (6,)
-        (v, omega) of {P} in {I}: velocity of its origin (m/s) and angular velocity
-        vector (rad/s), both in {I}.
+        (v, omega) of {P} in {I}, m/s and rad/s.
     twist_dot : array_like, (6,)
-        (a, omega_dot): acceleration of the {P} origin (m/s^2) and angular acceleration
-        (rad/s^2), both in {I}.
+        (a, omega_dot) of {P} in {I}, m/s^2 and rad/s^2.
 
     Returns
     -------
@@ -244,46 +325,37 @@ def robot_outputs(params: RobotParams, t: float, platform_pose, twist, twist_dot
     tw = _vec6("twist", twist)
     twd = _vec6("twist_dot", twist_dot)
     mplate, cplate, Iplate, r_f, r_fs, r_cs, R_SP = params._plates
-    R = _t33(rotation_xyz(pose[3:6]))               # {P} -> {I}
+    R = as_tuple33(rotation_xyz(pose[3:6]))         # {P} -> {I}
     # Everything in {P} axes (= {F} axes).
-    w = _mtv(R, _t3(tw[3:6]))
-    dw = _mtv(R, _t3(twd[3:6]))
-    aP = _mtv(R, _t3(twd[0:3]))
-    g = _mtv(R, (0.0, 0.0, -STANDARD_GRAVITY)) if params.gravity else (0.0, 0.0, 0.0)
+    w = mat_t_vec(R, as_tuple(tw[3:6]))
+    dw = mat_t_vec(R, as_tuple(twd[3:6]))
+    aP = mat_t_vec(R, as_tuple(twd[0:3]))
+    g = mat_t_vec(R, (0.0, 0.0, -STANDARD_GRAVITY)) if params.gravity else (0.0, 0.0, 0.0)
 
     q, qd, qdd = evaluate(params.trajectory, t)
-    aF = _point_accel(dw, w, r_f, aP)
+    aF = point_acceleration(dw, w, r_f, aP)
     tau, wb = newton_euler(params.model, q, qd, qdd, w, dw, aF, g)
 
     # Plates (one rigid body with {P}): the force they exert on the load cells is
     # m (g - a_c); the moment about their centre is -(I dw + w x I w).
-    ac = _point_accel(dw, w, cplate, aP)
-    fp = (mplate * (g[0] - ac[0]), mplate * (g[1] - ac[1]), mplate * (g[2] - ac[2]))
-    Iw, Idw = _mv(Iplate, w), _mv(Iplate, dw)
-    gy = _cross(w, Iw)
-    np_ = (-(Idw[0] + gy[0]), -(Idw[1] + gy[1]), -(Idw[2] + gy[2]))
-
-    fb = (float(wb[0]), float(wb[1]), float(wb[2]))
-    nb = (float(wb[3]), float(wb[4]), float(wb[5]))
-    m1 = _cross(r_fs, fb)                           # robot wrench moved to the {S} origin
-    m2 = _cross(r_cs, fp)
-    f_tot = (fb[0] + fp[0], fb[1] + fp[1], fb[2] + fp[2])
-    n_tot = (nb[0] + m1[0] + np_[0] + m2[0], nb[1] + m1[1] + np_[1] + m2[1],
-             nb[2] + m1[2] + np_[2] + m2[2])
-    ws = np.array(_mv(R_SP, f_tot) + _mv(R_SP, n_tot))
+    ac = point_acceleration(dw, w, cplate, aP)
+    Iw, Idw = mat_vec(Iplate, w), mat_vec(Iplate, dw)
+    gy = cross(w, Iw)
+    plates = (mplate * (g[0] - ac[0]), mplate * (g[1] - ac[1]), mplate * (g[2] - ac[2]),
+              -(Idw[0] + gy[0]), -(Idw[1] + gy[1]), -(Idw[2] + gy[2]))
+    # Both about the {S} origin (robot from the flange, plates from their centre), summed,
+    # then in {S} axes.
+    W1 = shift_wrench_tuple(wb.tolist(), r_fs)
+    W2 = shift_wrench_tuple(plates, r_cs)
+    ws = np.array(rotate_wrench_tuple(R_SP, [a + b for a, b in zip(W1, W2)]))
 
     # Static wrench, report appendix B eq (B.4) with the robot as one rigid body (report
-    # C, Gravity Compensation: "the robot is assumed to be a rigid body"): F = m g,
-    # M = r_c x m g, plus the plates' weight.
+    # C, Gravity Compensation: "the robot is assumed to be a rigid body"): its weight at
+    # its centre of mass plus the plates' weight, about the {S} origin, in {S}.
     mass, com, inertia = mass_properties(params.model, q)
-    mc = (mass * com[0], mass * com[1], mass * com[2])
-    fs = (mass * g[0] + mplate * g[0], mass * g[1] + mplate * g[1], mass * g[2] + mplate * g[2])
-    ms1 = _cross(mc, g)                             # about the flange origin
-    fr = (mass * g[0], mass * g[1], mass * g[2])
-    ms2 = _cross(r_fs, fr)
-    ms3 = _cross(r_cs, (mplate * g[0], mplate * g[1], mplate * g[2]))
-    n_st = (ms1[0] + ms2[0] + ms3[0], ms1[1] + ms2[1] + ms3[1], ms1[2] + ms2[2] + ms3[2])
-    wst = np.array(_mv(R_SP, fs) + _mv(R_SP, n_st))
+    W1 = shift_wrench_tuple(gravity_wrench(mass, as_tuple(com), g), r_fs)
+    W2 = gravity_wrench(mplate, r_cs, g)
+    wst = np.array(rotate_wrench_tuple(R_SP, [a + b for a, b in zip(W1, W2)]))
 
     return RobotOutputs(wrench_sensor=ws, wrench_base=wb, wrench_static=wst, q=q, qd=qd,
                         qdd=qdd, tau=tau, mass=mass, com=com,

@@ -26,11 +26,14 @@ wrench the robot exerts on its mounting flange, moment about the flange origin, 
 along -z_F gives wrench_base[2] = -m g: the robot pushes the flange down.
 
 Cost: this runs at up to 2900 Hz inside an FMU. On 3-vectors numpy's per-call overhead
-(about 1 us per operation, 10 us per ``np.cross``) dominates, so the recursion is
-written in plain Python floats on tuples with the model's constants precomputed as
-floats (``RobotModel._ne``): about 35 us for the PUMA, 60 us for the DOSS, against
-150 us for the same recursion vectorised across links in numpy and over 1 ms with
-``np.cross`` on 3-vectors.
+dominates the arithmetic, so the recursion is written in plain Python floats on tuples
+(:mod:`..vec3`) with the model's constants precomputed as floats (``RobotModel._ne``);
+``benchmarks/`` measures it.
+
+Static wrench (report appendix B, eq (B.4)): :func:`gravity_wrench` is the weight of one
+rigid body about a point, the one formula every static wrench of the project is built
+from (the robot's own :func:`static_wrench`, the robot-and-plates static wrench of
+:mod:`.core`, the controller's gravity compensation).
 """
 from __future__ import annotations
 
@@ -39,59 +42,29 @@ import math
 import numpy as np
 
 from ..environment import GRAVITY_M_S2
-from .model import RobotModel, body_coms
+from ..vec3 import ZERO, cross, mat_t_vec, mat_vec, point_acceleration
+from .model import RobotModel, mass_properties
 
-__all__ = ["STANDARD_GRAVITY", "newton_euler", "static_wrench"]
+__all__ = ["STANDARD_GRAVITY", "newton_euler", "gravity_wrench", "static_wrench"]
 
 #: m/s^2 along -Z of {I} (components/environment.py, DESIGN 5).
 STANDARD_GRAVITY = GRAVITY_M_S2
 
-_ZERO3 = (0.0, 0.0, 0.0)
-
-
 def _vec3(name: str, v) -> tuple:
     if v is None:
-        return _ZERO3
+        return ZERO
     a = np.asarray(v, dtype=float)
     if a.shape != (3,):
         raise ValueError(f"{name} must have shape (3,), got {a.shape}")
     return (float(a[0]), float(a[1]), float(a[2]))
 
 
-def _cross(a, b):
-    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
-
-
-def _mv(R, v):
-    """R @ v on tuples."""
-    r0, r1, r2 = R
-    return (r0[0] * v[0] + r0[1] * v[1] + r0[2] * v[2],
-            r1[0] * v[0] + r1[1] * v[1] + r1[2] * v[2],
-            r2[0] * v[0] + r2[1] * v[1] + r2[2] * v[2])
-
-
-def _mtv(R, v):
-    """R.T @ v on tuples."""
-    r0, r1, r2 = R
-    return (r0[0] * v[0] + r1[0] * v[1] + r2[0] * v[2],
-            r0[1] * v[0] + r1[1] * v[1] + r2[1] * v[2],
-            r0[2] * v[0] + r1[2] * v[1] + r2[2] * v[2])
-
-
-def _point_accel(dw, w, p, a):
-    """dw x p + w x (w x p) + a: acceleration of a point p of a rigid body."""
-    wp = _cross(w, p)
-    t1 = _cross(dw, p)
-    t2 = _cross(w, wp)
-    return (t1[0] + t2[0] + a[0], t1[1] + t2[1] + a[1], t1[2] + t2[2] + a[2])
-
-
 def _inertial(m, c, I, w, dw, vd):
     """Newton F = m vdot_c and Euler N = I dw + w x I w, at the centre of mass."""
-    vc = _point_accel(dw, w, c, vd)
-    Iw = _mv(I, w)
-    Idw = _mv(I, dw)
-    g = _cross(w, Iw)
+    vc = point_acceleration(dw, w, c, vd)
+    Iw = mat_vec(I, w)
+    Idw = mat_vec(I, dw)
+    g = cross(w, Iw)
     return (m * vc[0], m * vc[1], m * vc[2]), (Idw[0] + g[0], Idw[1] + g[1], Idw[2] + g[2])
 
 
@@ -139,9 +112,9 @@ def newton_euler(model: RobotModel, q, qd, qdd, omega_base=None, omega_dot_base=
 
     # Frame 0, rigidly fixed to {F} at p_F0 with rotation R_F0 (frame 0 -> F).
     vdF = (aF[0] - g[0], aF[1] - g[1], aF[2] - g[2])
-    w = _mtv(R_F0, wF)
-    dw = _mtv(R_F0, dwF)
-    vd = _mtv(R_F0, _point_accel(dwF, wF, p_F0, vdF))
+    w = mat_t_vec(R_F0, wF)
+    dw = mat_t_vec(R_F0, dwF)
+    vd = mat_t_vec(R_F0, point_acceleration(dwF, wF, p_F0, vdF))
     F0, N0 = _inertial(masses[0], coms[0], inertias[0], w, dw, vd)
 
     # Outward iterations, i = 1..n (report appendix A).
@@ -151,9 +124,9 @@ def newton_euler(model: RobotModel, q, qd, qdd, omega_base=None, omega_dot_base=
         ct, st = math.cos(th), math.sin(th)
         cak, sak = ca[k], sa[k]
         R = ((ct, -st, 0.0), (st * cak, ct * cak, -sak), (st * sak, ct * sak, cak))  # R_{i-1,i}
-        vd = _mtv(R, _point_accel(dw, w, P[k], vd))
-        wr = _mtv(R, w)
-        dwr = _mtv(R, dw)
+        vd = mat_t_vec(R, point_acceleration(dw, w, P[k], vd))
+        wr = mat_t_vec(R, w)
+        dwr = mat_t_vec(R, dw)
         qdk = qdl[k]
         w = (wr[0], wr[1], wr[2] + qdk)
         # R w_{i-1} x (qd z) = (wr_y qd, -wr_x qd, 0)
@@ -165,44 +138,68 @@ def newton_euler(model: RobotModel, q, qd, qdd, omega_base=None, omega_dot_base=
 
     # Inward iterations, i = n..1 (report appendix A), then link 0 and the flange.
     tau = [0.0] * n
-    f = _ZERO3
-    nm = _ZERO3
+    f = ZERO
+    nm = ZERO
     for k in range(n - 1, -1, -1):
         if k == n - 1:
-            Rf, Rn, Pxf = _ZERO3, _ZERO3, _ZERO3
+            Rf, Rn, Pxf = ZERO, ZERO, ZERO
         else:
             R1 = Rs[k + 1]                      # R_{i,i+1}
-            Rf = _mv(R1, f)
-            Rn = _mv(R1, nm)
-            Pxf = _cross(P[k + 1], Rf)
+            Rf = mat_vec(R1, f)
+            Rn = mat_vec(R1, nm)
+            Pxf = cross(P[k + 1], Rf)
         Fi, Ni = Fs[k], Ns[k]
-        cxF = _cross(coms[k + 1], Fi)
+        cxF = cross(coms[k + 1], Fi)
         nm = (Ni[0] + Rn[0] + cxF[0] + Pxf[0], Ni[1] + Rn[1] + cxF[1] + Pxf[1],
               Ni[2] + Rn[2] + cxF[2] + Pxf[2])
         f = (Rf[0] + Fi[0], Rf[1] + Fi[1], Rf[2] + Fi[2])
         tau[k] = nm[2]
     R1 = Rs[0]
-    Rf, Rn = _mv(R1, f), _mv(R1, nm)
-    Pxf = _cross(P[0], Rf)
-    cxF = _cross(coms[0], F0)
+    Rf, Rn = mat_vec(R1, f), mat_vec(R1, nm)
+    Pxf = cross(P[0], Rf)
+    cxF = cross(coms[0], F0)
     n0 = (N0[0] + Rn[0] + cxF[0] + Pxf[0], N0[1] + Rn[1] + cxF[1] + Pxf[1],
           N0[2] + Rn[2] + cxF[2] + Pxf[2])
     f0 = (Rf[0] + F0[0], Rf[1] + F0[1], Rf[2] + F0[2])
-    fF = _mv(R_F0, f0)
-    nF = _mv(R_F0, n0)
-    pxf = _cross(p_F0, fF)
+    fF = mat_vec(R_F0, f0)
+    nF = mat_vec(R_F0, n0)
+    pxf = cross(p_F0, fF)
     # The flange exerts (fF, nF + p x fF) on the robot; the robot exerts the opposite.
     wrench = np.array([-fF[0], -fF[1], -fF[2],
                        -(nF[0] + pxf[0]), -(nF[1] + pxf[1]), -(nF[2] + pxf[2])])
     return np.array(tau), wrench
 
 
+def gravity_wrench(mass: float, com, gravity) -> tuple:
+    """Weight of a rigid body as a wrench about a point (report appendix B, eq (B.4)).
+
+    F = m g, M = c x (m g): the wrench the resting body exerts on what holds it.
+
+    Parameters
+    ----------
+    mass : float
+        kg.
+    com : sequence of 3 floats
+        Centre of mass from the moment point, m.
+    gravity : sequence of 3 floats
+        Gravity vector, m/s^2, in the axes of ``com``; zeros for no gravity.
+
+    Returns
+    -------
+    tuple of 6 floats
+        (F, M), N and N m, about the moment point, in the axes of ``com``. Plain floats
+        (:mod:`..vec3`): the robot core calls this at 2900 Hz.
+    """
+    f = (mass * gravity[0], mass * gravity[1], mass * gravity[2])
+    return f + cross(com, f)
+
+
 def static_wrench(model: RobotModel, q, gravity=(0.0, 0.0, -STANDARD_GRAVITY)) -> np.ndarray:
     """Closed-form gravity wrench of the robot at rest (report appendix B, eq (B.4)).
 
-    F = sum_i m_i g, M = sum_i r_ci x m_i g over links 0..n and the payload, r_ci the
-    centre of mass of body i in {F} from the link transforms (report eqs (B.1)-(B.3);
-    eq (B.7) is the same sum written out with the transform elements).
+    F = m g, M = c x m g for the whole robot (links 0..n and the payload), c its centre of
+    mass in {F} from the link transforms (:func:`.model.mass_properties`, report eqs
+    (B.1)-(B.3); eq (B.7) is the same sum written out with the transform elements).
 
     Parameters
     ----------
@@ -222,9 +219,5 @@ def static_wrench(model: RobotModel, q, gravity=(0.0, 0.0, -STANDARD_GRAVITY)) -
     g = np.asarray(gravity, dtype=float)
     if g.shape != (3,):
         raise ValueError(f"gravity must have shape (3,), got {g.shape}")
-    m = model._masses
-    mr = m @ body_coms(model, q)          # sum m_i r_ci, kg m
-    out = np.empty(6)
-    out[:3] = m.sum() * g
-    out[3:] = np.cross(mr, g)
-    return out
+    mass, com, _ = mass_properties(model, q)
+    return np.array(gravity_wrench(mass, com, g.tolist()))

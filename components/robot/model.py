@@ -52,6 +52,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..arrays import read_only
 from ..datafile import DataFileError, Reader, read_toml
 from ..frames import rotation_x, rotation_xyz, rotation_z
 
@@ -94,12 +95,6 @@ def inertia_to_vector(inertia) -> np.ndarray:
     """Symmetric (3, 3) tensor -> (Ixx, Iyy, Izz, Ixy, Ixz, Iyz), kg m^2 (DESIGN 5)."""
     i = np.asarray(inertia, dtype=float)
     return np.array([i[0, 0], i[1, 1], i[2, 2], i[0, 1], i[0, 2], i[1, 2]])
-
-
-def _frozen(arr) -> np.ndarray:
-    a = np.array(arr, dtype=float)
-    a.setflags(write=False)
-    return a
 
 
 @dataclass(frozen=True)
@@ -154,8 +149,8 @@ class Body:
     inertia: np.ndarray
 
     def __post_init__(self):
-        object.__setattr__(self, "com", _frozen(self.com))
-        object.__setattr__(self, "inertia", _frozen(self.inertia))
+        object.__setattr__(self, "com", read_only(self.com))
+        object.__setattr__(self, "inertia", read_only(self.inertia))
 
 
 def _combine(a: Body, b: Body, name: str) -> Body:
@@ -223,8 +218,8 @@ class RobotModel:
 
     def __post_init__(self):
         set_ = object.__setattr__
-        set_(self, "base_origin", _frozen(self.base_origin))
-        set_(self, "base_rotation", _frozen(self.base_rotation))
+        set_(self, "base_origin", read_only(self.base_origin))
+        set_(self, "base_rotation", read_only(self.base_rotation))
         set_(self, "joints", tuple(self.joints))
         set_(self, "links", tuple(self.links))
         n = len(self.joints)
@@ -239,19 +234,19 @@ class RobotModel:
         # Origin of frame i in frame i-1: Rx(alpha) (a, 0, 0) + Rx(alpha) Rz(theta) (0, 0, d)
         # = (a, -sin(alpha) d, cos(alpha) d), independent of theta.
         p_fixed = np.column_stack([a, -sa * d, ca * d])
-        set_(self, "_cos_alpha", _frozen(ca))
-        set_(self, "_sin_alpha", _frozen(sa))
-        set_(self, "_p_fixed", _frozen(p_fixed))
-        set_(self, "_offset", _frozen([j.theta_offset for j in self.joints]))
-        set_(self, "q_min", _frozen([j.q_min for j in self.joints]))
-        set_(self, "q_max", _frozen([j.q_max for j in self.joints]))
+        set_(self, "_cos_alpha", read_only(ca))
+        set_(self, "_sin_alpha", read_only(sa))
+        set_(self, "_p_fixed", read_only(p_fixed))
+        set_(self, "_offset", read_only([j.theta_offset for j in self.joints]))
+        set_(self, "q_min", read_only([j.q_min for j in self.joints]))
+        set_(self, "q_max", read_only([j.q_max for j in self.joints]))
         bodies = list(self.links)
         if self.payload is not None:
             bodies[-1] = _combine(bodies[-1], self.payload, bodies[-1].name + "+payload")
         set_(self, "bodies", tuple(bodies))
-        set_(self, "_masses", _frozen([b.mass for b in bodies]))
-        set_(self, "_coms", _frozen([b.com for b in bodies]))
-        set_(self, "_inertias", _frozen([b.inertia for b in bodies]))
+        set_(self, "_masses", read_only([b.mass for b in bodies]))
+        set_(self, "_coms", read_only([b.com for b in bodies]))
+        set_(self, "_inertias", read_only([b.inertia for b in bodies]))
         # Constants of the Newton-Euler recursion as Python floats: per-step cost is
         # dominated by interpreter overhead, and plain floats avoid numpy's per-call cost
         # on 3-vectors (see dynamics.py).
@@ -540,7 +535,7 @@ def mass_properties(model: RobotModel, q):
     T = link_transforms(model, q)
     R = T[:, :3, :3]
     m = model._masses
-    c = np.einsum("nij,nj->ni", R, model._coms) + T[:, :3, 3]
+    c = body_coms(model, q, T)
     mass = float(m.sum())
     com = (m @ c) / mass if mass > 0 else np.zeros(3)
     r = c - com

@@ -32,6 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..arrays import read_only
 from .model import RobotModel
 
 __all__ = [
@@ -43,6 +44,7 @@ __all__ = [
     "ramp",
     "sine",
     "make_trajectory",
+    "motions_from_table",
     "evaluate",
     "quintic_blend",
 ]
@@ -171,30 +173,72 @@ class JointTrajectory:
         if len(ms) != len(self.joint_names):
             raise TrajectoryError(f"{len(ms)} motions for {len(self.joint_names)} joints")
 
-        def arr(values):
-            a = np.array(values, dtype=float)
-            a.setflags(write=False)
-            return a
-
         code = np.array([_KIND_CODE[m.kind] for m in ms])
-        object.__setattr__(self, "_q0", arr([m.q0 for m in ms]))
+        object.__setattr__(self, "_q0", read_only([m.q0 for m in ms]))
         moving = [m.kind in ("quintic", "ramp") for m in ms]
-        object.__setattr__(self, "_q1", arr([m.q1 if mv else m.q0 for m, mv in zip(ms, moving)]))
-        object.__setattr__(self, "_dq", arr([m.q1 - m.q0 if mv else 0.0
-                                             for m, mv in zip(ms, moving)]))
-        object.__setattr__(self, "_t0", arr([m.start_s for m in ms]))
-        object.__setattr__(self, "_inv_T", arr([1.0 / m.duration_s for m in ms]))
+        object.__setattr__(self, "_q1", read_only([m.q1 if mv else m.q0 for m, mv in zip(ms, moving)]))
+        object.__setattr__(self, "_dq", read_only([m.q1 - m.q0 if mv else 0.0
+                                                   for m, mv in zip(ms, moving)]))
+        object.__setattr__(self, "_t0", read_only([m.start_s for m in ms]))
+        object.__setattr__(self, "_inv_T", read_only([1.0 / m.duration_s for m in ms]))
         object.__setattr__(self, "_is_quintic", code == _KIND_CODE["quintic"])
         object.__setattr__(self, "_is_ramp", code == _KIND_CODE["ramp"])
-        object.__setattr__(self, "_amp", arr([m.amplitude if m.kind == "sine" else 0.0
-                                              for m in ms]))
-        object.__setattr__(self, "_omega", arr([2.0 * math.pi * m.frequency_hz for m in ms]))
-        object.__setattr__(self, "_phase", arr([m.phase_rad for m in ms]))
+        object.__setattr__(self, "_amp", read_only([m.amplitude if m.kind == "sine" else 0.0
+                                                    for m in ms]))
+        object.__setattr__(self, "_omega", read_only([2.0 * math.pi * m.frequency_hz for m in ms]))
+        object.__setattr__(self, "_phase", read_only([m.phase_rad for m in ms]))
         object.__setattr__(self, "_any_sine", bool(np.any(self._amp != 0.0)))
 
     @property
     def n(self) -> int:
         return len(self.motions)
+
+
+def motions_from_table(kinds: str, n: int, initial, final, start_s, duration_s, amplitude,
+                       frequency_hz) -> list[JointMotion]:
+    """One motion per joint from a table of per-joint values (the robot FMU's parameters).
+
+    Parameters
+    ----------
+    kinds : str
+        One of :data:`KINDS` for every joint, or one per joint separated by commas.
+    n : int
+        Number of joints of the robot.
+    initial, final, start_s, duration_s, amplitude, frequency_hz : array_like, (>= n,)
+        Per joint: initial angle (hold, quintic, ramp) or offset (sine), rad; final angle
+        (quintic, ramp), rad; start time, s; duration (quintic, ramp), s; sine amplitude,
+        rad; sine frequency, Hz. Entries beyond n must leave the joint at zero.
+
+    Returns
+    -------
+    list of JointMotion, length n
+
+    Raises
+    ------
+    ValueError
+        A count of kinds that is neither 1 nor n, an unknown kind, or angles set for
+        joints the robot does not have.
+    """
+    names = [k.strip() for k in kinds.split(",")]
+    if len(names) == 1:
+        names = names * n
+    if len(names) != n:
+        raise ValueError(f"joint.motion names {len(names)} motions for a robot with {n} joints")
+    unused = [i + 1 for i in range(n, len(initial)) if initial[i] or final[i] or amplitude[i]]
+    if unused:
+        raise ValueError(f"the robot has {n} joints but joint parameters are set for joint(s) {unused}")
+    motions = []
+    for i, kind in enumerate(names):
+        if kind == "hold":
+            motions.append(hold(initial[i]))
+        elif kind in ("quintic", "ramp"):
+            make = quintic if kind == "quintic" else ramp
+            motions.append(make(initial[i], final[i], start_s[i], duration_s[i]))
+        elif kind == "sine":
+            motions.append(sine(initial[i], amplitude[i], frequency_hz[i], start_s=start_s[i]))
+        else:
+            raise ValueError(f"joint {i + 1}: unknown motion '{kind}'; choose from {', '.join(KINDS)}")
+    return motions
 
 
 def make_trajectory(model: RobotModel, motions) -> JointTrajectory:

@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 
 from components.frames import rotation_xyz
-from components.robot.core import RobotParams, make_params, robot_outputs
+from components.robot.core import (RobotInputs, RobotParams, RobotState, initial_state, make_params,
+                                   outputs_at, step)
 from components.robot.dynamics import STANDARD_GRAVITY, newton_euler
 from components.robot.model import inertia_from_vector, load_robot, mass_properties
 from components.robot.trajectory import hold, make_trajectory, quintic, sine
@@ -57,7 +58,7 @@ def test_resting_robot_reads_its_weight_in_S(name):
     model = load_robot(name)
     q = 0.3 * (model.q_min + model.q_max) / 2 + 0.2       # an arbitrary pose inside the limits
     params = _held(name, q)
-    out = robot_outputs(params, 0.7, HOME, Z6, Z6)
+    out = outputs_at(params, 0.7, HOME, Z6, Z6)
     M, c, _ = _stack(params, q)
     assert M == pytest.approx(model.total_mass + 10.0 + 16.9, rel=1e-15)   # mounting.toml plates
     # {S} has z down: a resting weight reads +Fz = m g; moments about the {S} origin:
@@ -79,10 +80,10 @@ def test_resting_robot_reads_its_weight_in_S(name):
 def test_platform_accelerating_upward_reads_m_g_plus_a(a_up):
     q = np.radians([20, -60, 100, 10, -30, 45])
     params = _held("puma560", q)
-    still = robot_outputs(params, 0.0, HOME, Z6, Z6)
+    still = outputs_at(params, 0.0, HOME, Z6, Z6)
     twd = np.array([0.0, 0.0, a_up, 0.0, 0.0, 0.0])
     tw = np.array([0.3, -0.2, 0.5, 0.0, 0.0, 0.0])        # any velocity: it does not enter
-    out = robot_outputs(params, 0.0, HOME, tw, twd)
+    out = outputs_at(params, 0.0, HOME, tw, twd)
     M, _, _ = _stack(params, q)
     assert out.wrench_sensor[2] == pytest.approx(M * (G + a_up), rel=1e-13)
     # Everything scales with the apparent gravity g + a.
@@ -103,7 +104,7 @@ def test_rotated_platform_gives_gravity_wrench_rotated(name):
     for _ in range(5):
         ang = rng.uniform(-30, 30, 3) * math.pi / 180       # the VES workspace
         pose = np.concatenate([[0.1, -0.2, 1.1], ang])
-        out = robot_outputs(params, 0.0, pose, Z6, Z6)
+        out = outputs_at(params, 0.0, pose, Z6, Z6)
         R = rotation_xyz(ang)
         F_S = M * (R_SP @ R.T @ np.array([0.0, 0.0, -G]))  # weight rotated into {S}
         expected = np.concatenate([F_S, np.cross(r_S, F_S)])
@@ -122,7 +123,7 @@ def test_sensor_equals_static_when_nothing_moves(name):
         q = rng.uniform(model.q_min, model.q_max)
         params = _held(name, q)
         pose = np.concatenate([rng.normal(size=3), rng.uniform(-0.5, 0.5, 3)])
-        out = robot_outputs(params, rng.uniform(0, 10), pose, Z6, Z6)
+        out = outputs_at(params, rng.uniform(0, 10), pose, Z6, Z6)
         np.testing.assert_allclose(out.wrench_sensor, out.wrench_static, rtol=0,
                                    atol=_tol(out.wrench_static, model.total_mass + 26.9))
 
@@ -155,7 +156,7 @@ def test_held_robot_on_moving_platform_is_one_rigid_body(name):
         n_c = -(I_I @ dw + np.cross(w, I_I @ w))
         n_S = n_c + np.cross(rc - R @ MOUNT.sensor_origin_P, f)
         expected = np.concatenate([R_SP @ R.T @ f, R_SP @ R.T @ n_S])
-        out = robot_outputs(params, 0.0, pose, tw, twd)
+        out = outputs_at(params, 0.0, pose, tw, twd)
         np.testing.assert_allclose(out.wrench_sensor, expected, rtol=0, atol=_tol(expected, M))
 
 
@@ -173,7 +174,7 @@ def test_wrench_base_plus_plates_equals_wrench_sensor(name):
     for k in range(10):
         pose, tw, twd = _random_motion(rng)
         t = 0.2 * k
-        out = robot_outputs(params, t, pose, tw, twd)
+        out = outputs_at(params, t, pose, tw, twd)
         R = rotation_xyz(pose[3:])
         w, dw, a_P = tw[3:], twd[3:], twd[:3]
         s_I = R @ MOUNT.sensor_origin_P
@@ -203,7 +204,7 @@ def test_joint_state_and_mass_outputs():
     motions = [quintic(0.0, 30 * math.pi / 180, 0.0, 5.0) if i == 2 else hold(0.0)
                for i in range(7)]                         # report 4.3: shoulder pitch 30 deg
     params = make_params(model, motions)
-    out = robot_outputs(params, 2.5, HOME, Z6, Z6)
+    out = outputs_at(params, 2.5, HOME, Z6, Z6)
     assert out.q[2] == pytest.approx(15 * math.pi / 180, rel=1e-15)
     assert out.qd[2] > 0 and np.all(np.delete(out.q, 2) == 0.0)
     m, c, I = mass_properties(model, out.q)
@@ -217,12 +218,12 @@ def test_joint_state_and_mass_outputs():
 def test_gravity_off():
     q = np.radians([10, -50, 80, 0, 20, 0])
     params = make_params("puma560", [hold(x) for x in q], gravity=False)
-    out = robot_outputs(params, 0.0, HOME, Z6, Z6)
+    out = outputs_at(params, 0.0, HOME, Z6, Z6)
     assert np.all(out.wrench_static == 0.0)
     np.testing.assert_allclose(out.wrench_sensor, 0.0, atol=1e-12)
     np.testing.assert_allclose(out.tau, 0.0, atol=1e-12)
     # Only inertia remains: accelerating up by a reads m a.
-    out = robot_outputs(params, 0.0, HOME, Z6, np.array([0, 0, 2.0, 0, 0, 0]))
+    out = outputs_at(params, 0.0, HOME, Z6, np.array([0, 0, 2.0, 0, 0, 0]))
     assert out.wrench_sensor[2] == pytest.approx((52.45 + 26.9) * 2.0, rel=1e-13)
 
 
@@ -230,8 +231,8 @@ def test_plate_masses_are_parameters():
     base = make_params("puma560")
     light = make_params("puma560", top_plate_mass_kg=0.0, adapter_plate_mass_kg=0.0)
     assert base.plate_masses_kg == (10.0, 16.9)
-    w0 = robot_outputs(base, 0.0, HOME, Z6, Z6).wrench_sensor
-    w1 = robot_outputs(light, 0.0, HOME, Z6, Z6).wrench_sensor
+    w0 = outputs_at(base, 0.0, HOME, Z6, Z6).wrench_sensor
+    w1 = outputs_at(light, 0.0, HOME, Z6, Z6).wrench_sensor
     assert w0[2] - w1[2] == pytest.approx(26.9 * G, rel=1e-13)
     with pytest.raises(ValueError, match="top_plate_mass_kg"):
         make_params("puma560", top_plate_mass_kg=-1.0)
@@ -244,4 +245,25 @@ def test_params_checked():
         RobotParams(model=model, trajectory=tr)
     params = make_params(model)
     with pytest.raises(ValueError, match="platform_pose"):
-        robot_outputs(params, 0.0, np.zeros(5), Z6, Z6)
+        outputs_at(params, 0.0, np.zeros(5), Z6, Z6)
+
+
+def test_initial_state_and_step_evaluate_the_robot_at_the_right_time():
+    # A step from t to t + h samples the base motion at t (inputs) and outputs the joint
+    # state at t + h, computed once from the inputs' t: the state's time is not read, so
+    # nothing accumulates.
+    params = make_params("puma560", [sine(0.1, 0.3, 0.7)] * 6)
+    rng = np.random.default_rng(34)
+    pose, tw, twd = _random_motion(rng)
+    state, out0 = initial_state(params, RobotInputs(0.25, pose, tw, twd))
+    assert state.time_s == 0.25
+    np.testing.assert_array_equal(out0.wrench_sensor, outputs_at(params, 0.25, pose, tw, twd).wrench_sensor)
+    h = 1 / 2900
+    t = 1234 * h
+    for stale in (state, RobotState(-7.0)):
+        new, out = step(params, stale, RobotInputs(t, pose, tw, twd), h)
+        assert new.time_s == t + h
+        ref = outputs_at(params, t + h, pose, tw, twd)
+        np.testing.assert_array_equal(out.q, ref.q)
+        np.testing.assert_array_equal(out.wrench_sensor, ref.wrench_sensor)
+        np.testing.assert_array_equal(out.wrench_static, ref.wrench_static)
