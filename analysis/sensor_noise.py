@@ -45,10 +45,11 @@ def unloaded_run(params: SC.SensorParams, seconds: float = 1.0, rate_hz: float =
     """
     h = 1.0 / rate_hz
     n = int(round(seconds * rate_hz))
-    st = SC.rest_state(params, None, h)
+    st = SC.initial_state(params, SC.SensorInputs(np.zeros(6)), step_s=h)[0]
     c = np.empty((calibration_samples + n, 6))
     for k in range(len(c)):
-        st, c[k] = SC.sensor_step(params, st, np.zeros(6), h)
+        st, o = SC.step(params, st, SC.SensorInputs(np.zeros(6)), h)
+        c[k] = o.adc
     C = SC.c_proc(params)
     cal, rec = c[:calibration_samples], c[calibration_samples:]
     known = (rec - SC.bias_counts(params)) @ C.T

@@ -10,14 +10,25 @@ appendix E linearises), the wrench on the base about the reference point is
 
 (the spatial inertia about the reference point). Gravity is not included: appendix E's
 loop is the dynamic part only.
+
+Calling convention (docs/CONVENTIONS.md): the payload has no dynamics of its own, so
+:class:`PayloadState` is empty; a step from t to t + h samples the base acceleration at
+t (:class:`PayloadInputs`) and outputs the reaction for it (:class:`PayloadOutputs`),
+held over the step (the sensor's sample and hold of appendix E). Before the first step
+nothing has been sampled: the initial output is zero.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
+from ..arrays import read_only
 from ..frames import skew
+
+__all__ = ["PayloadParams", "PayloadInputs", "PayloadState", "PayloadOutputs", "inertia_matrix",
+           "payload_wrench", "initial_state", "step"]
 
 
 def inertia_matrix(ixx, iyy, izz, ixy=0.0, ixz=0.0, iyz=0.0) -> np.ndarray:
@@ -27,6 +38,18 @@ def inertia_matrix(ixx, iyy, izz, ixy=0.0, ixz=0.0, iyz=0.0) -> np.ndarray:
 
 @dataclass(frozen=True)
 class PayloadParams:
+    """The rigid payload (SI units).
+
+    Attributes
+    ----------
+    mass_kg : float
+        m, kg, >= 0.
+    com_m : ndarray, (3,)
+        Centre of mass from the base reference point, base axes, m.
+    inertia_kg_m2 : ndarray, (3, 3)
+        Inertia about the centre of mass, base axes, kg m^2 (symmetric PSD).
+    """
+
     mass_kg: float                                   # report E.2: the added mass m1
     com_m: np.ndarray = field(default_factory=lambda: np.zeros(3))      # assumption: at the reference point
     inertia_kg_m2: np.ndarray = field(default_factory=lambda: np.zeros((3, 3)))  # about the com
@@ -49,5 +72,66 @@ class PayloadParams:
 
 
 def payload_wrench(params: PayloadParams, acceleration) -> np.ndarray:
-    """Wrench (forces, moments about the reference point) the payload exerts on the base."""
+    """Wrench the payload exerts on the base (report eq E.3).
+
+    Parameters
+    ----------
+    params : PayloadParams
+    acceleration : array_like, (6,)
+        Base acceleration (a, alpha) at the reference point, m/s^2 and rad/s^2.
+
+    Returns
+    -------
+    ndarray, (6,)
+        -M_s (a, alpha): forces, N, then moments about the reference point, N m.
+    """
     return -params.spatial_inertia @ np.asarray(acceleration, dtype=float)
+
+
+class PayloadInputs(NamedTuple):
+    """Input of the payload.
+
+    Attributes
+    ----------
+    acceleration : array_like, (6,)
+        Base acceleration (a, alpha) at the reference point, m/s^2 and rad/s^2, sampled
+        when a step begins.
+    """
+
+    acceleration: np.ndarray
+
+
+@dataclass(frozen=True)
+class PayloadState:
+    """The payload has no state (module docstring)."""
+
+
+class PayloadOutputs(NamedTuple):
+    """Output of the payload.
+
+    Attributes
+    ----------
+    wrench : ndarray, (6,)
+        Wrench on the base, N then N m about the reference point.
+    """
+
+    wrench: np.ndarray
+
+
+_ZERO6 = read_only(np.zeros(6))
+
+
+def initial_state(params: PayloadParams, inputs: PayloadInputs) -> tuple[PayloadState, PayloadOutputs]:
+    """Before the first step: nothing sampled, zero wrench.
+
+    A zero initial output also keeps FMI initialization free of the algebraic loop base
+    acceleration -> reaction -> base acceleration, which a fixed-point iteration cannot
+    settle for mass ratios above one.
+    """
+    return PayloadState(), PayloadOutputs(_ZERO6)
+
+
+def step(params: PayloadParams, state: PayloadState, inputs: PayloadInputs,
+         h: float) -> tuple[PayloadState, PayloadOutputs]:
+    """The reaction to the base acceleration sampled at the step's start, held to t + h."""
+    return state, PayloadOutputs(payload_wrench(params, inputs.acceleration))

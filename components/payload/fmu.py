@@ -9,35 +9,32 @@ acceleration, which a fixed-point iteration cannot settle for mass ratios above 
 """
 from __future__ import annotations
 
-from ..fmu_adapter import TWIST_DOT_UNITS, Var, VesAdapter, WRENCH_LABELS, WRENCH_UNITS, vector
-from .core import PayloadParams, inertia_matrix, payload_wrench
+from ..fmu_adapter import (INERTIA_LABELS, TWIST_DOT_LABELS, TWIST_DOT_UNITS, WRENCH_LABELS, WRENCH_UNITS,
+                           XYZ_LABELS, CoreAdapter, Var, vector)
+from . import core
 
 
-
-class Payload(VesAdapter):
+class Payload(CoreAdapter):
     MODEL_NAME = "payload"
     DESCRIPTION = "Rigid payload on an accelerating base: the added mass of report appendix E (eq E.3)"
     DEFAULT_STEP = "1/100"
     VARIABLES = [
         Var("mass", "real", "parameter", "Payload mass m1", "kg", 0.0),
         *vector("com", 3, "real", "parameter", "Centre of mass from the base reference point", "m", 0.0,
-                ["x", "y", "z"]),
+                XYZ_LABELS),
         *vector("inertia", 6, "real", "parameter", "Inertia about the centre of mass", "kg.m2", 0.0,
-                ["Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz"]),
+                INERTIA_LABELS),
         *vector("acceleration", 6, "real", "input", "Base acceleration (a, alpha) at the reference point",
-                TWIST_DOT_UNITS, 0.0, ["ax", "ay", "az", "dwx", "dwy", "dwz"]),
+                TWIST_DOT_UNITS, 0.0, TWIST_DOT_LABELS),
         *vector("wrench", 6, "real", "output", "Wrench the payload exerts on the base, about the reference point, "
                 "from the acceleration sampled when the last step began (zero before the first step)",
                 WRENCH_UNITS, labels=WRENCH_LABELS, init_depends_on_inputs=False),
     ]
+    CORE = core
+    INPUTS = core.PayloadInputs
+    INPUT_MAP = {"acceleration": "acceleration"}
+    OUTPUT_MAP = {"wrench": "wrench"}
 
-    def initialize(self) -> None:
-        self._params = PayloadParams(self.scalar("mass"), self.vec("com", 3),
-                                     inertia_matrix(*self.vec("inertia", 6)))
-        self.put("wrench", [0.0] * 6)
-
-    def advance(self, t: float, h: float) -> None:
-        self._publish()
-
-    def _publish(self) -> None:
-        self.put("wrench", payload_wrench(self._params, self.vec("acceleration", 6)))
+    def parameters(self, period_s: float) -> core.PayloadParams:
+        return core.PayloadParams(self.scalar("mass"), self.vec("com", 3),
+                                  core.inertia_matrix(*self.vec("inertia", 6)))

@@ -1,8 +1,10 @@
 """AMTI OR6-5-1 force-torque sensor and its signal chain (report 2.2, fig 2.9; 4.1).
 
-One call of :func:`sensor_step` advances the six channels by one step ``h`` (any step;
-the sensor FMU's communication step) with the wrench held over the step, and returns the
-A/D readings at the end of the step.  All numbers come from ``sensor.toml`` (the one
+Calling convention (docs/CONVENTIONS.md): :func:`initial_state` starts the sensor at rest
+under the initial wrench, and one call of :func:`step` advances the six channels by one
+step ``h`` (any step; the sensor FMU's communication step) with the wrench
+(:class:`SensorInputs`) held over the step, and returns the A/D readings at the end of
+the step (:class:`SensorOutputs`).  All numbers come from ``sensor.toml`` (the one
 source; the controller builds ``C_proc`` from the same file with :func:`c_proc`).
 
 Signal chain, channel i, step ``[t_k, t_k + h)`` (``W`` the wrench on the sensor's top
@@ -64,8 +66,8 @@ signal.
 Random numbers: two ``numpy.random.Generator`` (PCG64) streams spawned from
 ``SeedSequence(seed)``, one for the ground noise and one for the excitation noise, so
 switching the excitation noise on does not change the ground-noise realization.  They
-live in the :class:`SensorState`; :func:`sensor_step` advances copies, never the
-caller's state.  The run starts with the filter at steady state for the initial wrench
+live in the :class:`SensorState`; :func:`step` advances copies, never the caller's
+state.  The run starts with the filter at steady state for the initial wrench
 and, by default, the noise part of the filter state drawn from its stationary
 distribution, so the first readings are already stationary (no start-up transient).
 """
@@ -76,6 +78,7 @@ import dataclasses
 from dataclasses import dataclass, field
 from fractions import Fraction
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import scipy.linalg as sla
@@ -89,7 +92,9 @@ __all__ = [
     "DEFAULT_SENSOR_FILE",
     "NOISE_DISCRETIZATIONS",
     "SensorParams",
+    "SensorInputs",
     "SensorState",
+    "SensorOutputs",
     "load_sensor_params",
     "s_proc",
     "c_proc",
@@ -99,8 +104,8 @@ __all__ = [
     "noise_sigma_wrench",
     "noise_sigma_counts",
     "sensor_filter",
-    "rest_state",
-    "sensor_step",
+    "initial_state",
+    "step",
     "read_counts",
 ]
 
@@ -453,7 +458,7 @@ class SensorState:
         Filter states [V, amplifier-output units], one column per channel.
     rng_ground, rng_excitation : numpy.random.Generator
         PCG64 streams of the ground noise and the excitation noise (SeedSequence(seed)
-        spawned in two).  Never advanced in place by :func:`sensor_step`.
+        spawned in two).  Never advanced in place by :func:`step`.
     k : int
         Steps taken since ``t0_s`` with the step ``step_s``.
     t0_s, step_s : float
@@ -529,18 +534,43 @@ def sensor_filter(params: SensorParams, step) -> _flt.DiscreteFilter:
     return _flt.discretize(params.filter_design, _step(step))
 
 
-def rest_state(params: SensorParams, wrench0=None, step=0.01, *, time_s: float = 0.0,
-               stationary_noise: bool = True) -> SensorState:
-    """State at rest under the constant wrench ``wrench0``.
+class SensorInputs(NamedTuple):
+    """Input of the sensor.
+
+    Attributes
+    ----------
+    wrench : array_like, (6,)
+        Fx, Fy, Fz [N], Mx, My, Mz [N m] on the sensor top plate in {S}, moments about the
+        {S} origin; held over a step.
+    """
+
+    wrench: np.ndarray
+
+
+class SensorOutputs(NamedTuple):
+    """Output of the sensor.
+
+    Attributes
+    ----------
+    adc : ndarray, (6,)
+        A/D readings [counts]; whole numbers when ``params.quantize``.
+    """
+
+    adc: np.ndarray
+
+
+def initial_state(params: SensorParams, inputs: SensorInputs, *, step_s=0.01, time_s: float = 0.0,
+                  stationary_noise: bool = True) -> tuple[SensorState, SensorOutputs]:
+    """The sensor at rest under the constant initial wrench, and its readings.
 
     Parameters
     ----------
     params : SensorParams
-    wrench0 : array_like, shape (6,), optional
-        Initial wrench (N, N m) in {S}; default zero (unloaded).
-    step : float or Fraction
+    inputs : SensorInputs
+        The initial wrench (N, N m) in {S}.
+    step_s : float or Fraction
         Step [s] the run will use (the filter is discretized for it; another step in
-        :func:`sensor_step` re-discretizes).
+        :func:`step` re-discretizes).
     time_s : float
         Start time [s] (drift phase).
     stationary_noise : bool
@@ -549,12 +579,14 @@ def rest_state(params: SensorParams, wrench0=None, step=0.01, *, time_s: float =
 
     Returns
     -------
-    SensorState
+    state : SensorState
         Filter at steady state for the signal, bias and drift at ``time_s``: without noise
-        the readings stay at :func:`read_counts` of this state while the wrench is held.
+        the readings stay at the initial ones while the wrench is held.
+    outputs : SensorOutputs
+        The readings of that state (:func:`read_counts`).
     """
-    W = np.zeros(N_CHANNELS) if wrench0 is None else _wrench(wrench0)
-    h = _step(step)
+    W = _wrench(inputs.wrench)
+    h = _step(step_s)
     d = _discretize(params, h)
     x = _flt.rest_state(d.filt, _filter_input(params, W, float(time_s)))
     rg, re = (np.random.Generator(np.random.PCG64(s))
@@ -566,8 +598,8 @@ def rest_state(params: SensorParams, wrench0=None, step=0.01, *, time_s: float =
             x = x + d.stationary_factor @ (rg.standard_normal((n, N_CHANNELS)) * np.sqrt(qg))
         if qe is not None:
             x = x + d.stationary_factor @ (re.standard_normal((n, N_CHANNELS)) * np.sqrt(qe))
-    return SensorState(x=x, rng_ground=rg, rng_excitation=re, k=0, t0_s=float(time_s),
-                       step_s=h, disc=d)
+    state = SensorState(x=x, rng_ground=rg, rng_excitation=re, k=0, t0_s=float(time_s), step_s=h, disc=d)
+    return state, SensorOutputs(read_counts(params, state))
 
 
 def read_counts(params: SensorParams, state: SensorState) -> np.ndarray:
@@ -575,7 +607,8 @@ def read_counts(params: SensorParams, state: SensorState) -> np.ndarray:
     return _adc(params, (state.disc.filt.C @ state.x)[0])
 
 
-def sensor_step(params: SensorParams, state: SensorState, wrench, h) -> tuple[SensorState, np.ndarray]:
+def step(params: SensorParams, state: SensorState, inputs: SensorInputs,
+         h) -> tuple[SensorState, SensorOutputs]:
     """Advance the sensor by one step.
 
     Parameters
@@ -583,9 +616,8 @@ def sensor_step(params: SensorParams, state: SensorState, wrench, h) -> tuple[Se
     params : SensorParams
     state : SensorState
         State at ``t = state.time_s``; not modified.
-    wrench : array_like, shape (6,)
-        Fx, Fy, Fz [N], Mx, My, Mz [N m] on the sensor top plate in {S}, held over
-        ``[t, t + h)``.
+    inputs : SensorInputs
+        The wrench on the sensor top plate in {S}, held over ``[t, t + h)``.
     h : float or Fraction
         Step [s].
 
@@ -593,10 +625,10 @@ def sensor_step(params: SensorParams, state: SensorState, wrench, h) -> tuple[Se
     -------
     state : SensorState
         State at ``t + h``.
-    counts : ndarray, shape (6,)
+    outputs : SensorOutputs
         A/D readings at ``t + h`` [counts]; whole numbers when ``params.quantize``.
     """
-    W = _wrench(wrench)
+    W = _wrench(inputs.wrench)
     h = _step(h)
     if state.step_s == h:
         t0, k = state.t0_s, state.k
@@ -617,4 +649,4 @@ def sensor_step(params: SensorParams, state: SensorState, wrench, h) -> tuple[Se
         re = _clone(re)
         x = x + d.noise_factor @ (re.standard_normal((m, N_CHANNELS)) * np.sqrt(qe))
     new = SensorState(x=x, rng_ground=rg, rng_excitation=re, k=k + 1, t0_s=t0, step_s=h, disc=d)
-    return new, _adc(params, (d.filt.C @ x)[0])
+    return new, SensorOutputs(_adc(params, (d.filt.C @ x)[0]))

@@ -11,14 +11,14 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-from ..fmu_adapter import Var, VesAdapter, WRENCH_UNITS, vector
+from ..fmu_adapter import CoreAdapter, Var, WRENCH_UNITS, vector
 from . import core
 
 _DEFAULTS = core.load_sensor_params()
 _CHANNELS = list(core.CHANNELS)
 
 
-class Sensor(VesAdapter):
+class Sensor(CoreAdapter):
     MODEL_NAME = "sensor"
     DESCRIPTION = ("AMTI OR6-5 force-torque sensor (report 2.2, 4.1): sensitivity matrix with crosstalk, "
                    "ground and excitation noise, bias, amplifier, 2-pole 20 Hz Butterworth, A/D")
@@ -44,11 +44,15 @@ class Sensor(VesAdapter):
         *vector("adc", 6, "real", "output", "Digitized channel (A/D counts, 10 V / 2^15 per count)", "count",
                 labels=_CHANNELS),
     ]
+    CORE = core
+    INPUTS = core.SensorInputs
+    INPUT_MAP = {"wrench": "wrench"}
+    OUTPUT_MAP = {"adc": "adc"}
 
-    def initialize(self) -> None:
+    def parameters(self, period_s: float) -> core.SensorParams:
         # the built-in file is read at import: inside an FMU its folder may be gone later
         path = self.string("sensor.file")
-        self._params = replace(
+        return replace(
             core.load_sensor_params(path) if path else _DEFAULTS,
             seed=self.integer("seed"),
             noise_enabled=self.boolean("noise.enabled"),
@@ -57,9 +61,3 @@ class Sensor(VesAdapter):
             quantize=self.boolean("quantize"),
             saturate=self.boolean("saturate"),
             bias=self.vec("bias", 6))
-        self._state = core.rest_state(self._params, self.vec("wrench", 6))
-        self.put("adc", core.read_counts(self._params, self._state))
-
-    def advance(self, t: float, h: float) -> None:
-        self._state, counts = core.sensor_step(self._params, self._state, self.vec("wrench", 6), h)
-        self.put("adc", counts)

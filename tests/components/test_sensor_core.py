@@ -46,8 +46,8 @@ def quiet():
 def run(params, state, wrenches, h):
     out = []
     for w in wrenches:
-        state, c = SC.sensor_step(params, state, w, h)
-        out.append(c)
+        state, o = SC.step(params, state, SC.SensorInputs(w), h)
+        out.append(o.adc)
     return state, np.array(out)
 
 
@@ -82,8 +82,9 @@ def test_steady_state_counts_are_round_of_s_proc_w_plus_bias(quiet, h):
         if np.any(np.abs((ref % 1.0) - 0.5) < 1e-6):
             continue
         expected = np.floor(ref + 0.5)
-        st = SC.rest_state(quiet, W, h)
+        st, o0 = SC.initial_state(quiet, SC.SensorInputs(W), step_s=h)
         np.testing.assert_array_equal(SC.read_counts(quiet, st), expected)
+        np.testing.assert_array_equal(o0.adc, expected)
         _, c = run(quiet, st, [W] * 5, h)
         np.testing.assert_array_equal(c, np.tile(expected, (5, 1)))
         checked += 1
@@ -95,7 +96,7 @@ def test_steady_state_reached_from_another_wrench(quiet):
     # (1e-77 at 2 s), so the readings are again exactly round(S_proc W1 + bias).
     W0 = np.array([100.0, -50.0, 900.0, 20.0, -30.0, 5.0])
     W1 = np.array([-40.0, 80.0, 650.0, -12.0, 45.0, -9.0])
-    st = SC.rest_state(quiet, W0, 0.01)
+    st = SC.initial_state(quiet, SC.SensorInputs(W0), step_s=0.01)[0]
     _, c = run(quiet, st, [W1] * 200, 0.01)
     np.testing.assert_array_equal(c[-1], np.floor(raw_S_proc() @ W1 + raw_bias_counts() + 0.5))
 
@@ -107,7 +108,7 @@ def test_step_response_is_analytic_butterworth_at_sample_points(quiet, h):
     p = dataclasses.replace(quiet, quantize=False)
     W1 = np.array([300.0, -200.0, 1500.0, 150.0, -100.0, 60.0])
     n = int(round(0.5 / h))
-    st = SC.rest_state(p, np.zeros(6), h)
+    st = SC.initial_state(p, SC.SensorInputs(np.zeros(6)), step_s=h)[0]
     _, c = run(p, st, [W1] * n, h)
     t = h * np.arange(1, n + 1)  # reading k is at the end of step k
     step = raw_S_proc() @ W1
@@ -122,7 +123,7 @@ def test_rest_state_has_no_transient(quiet):
     # DESIGN 9: a run starts at rest; with the wrench held the readings do not move.
     p = dataclasses.replace(quiet, quantize=False)
     W0 = np.array([10.0, 20.0, 950.0, -35.0, 12.0, 3.0])
-    st = SC.rest_state(p, W0, 1.0 / 2900.0)
+    st = SC.initial_state(p, SC.SensorInputs(W0), step_s=1.0 / 2900.0)[0]
     _, c = run(p, st, [W0] * 300, 1.0 / 2900.0)
     ref = raw_S_proc() @ W0 + raw_bias_counts()
     np.testing.assert_allclose(c, np.tile(ref, (300, 1)), rtol=0, atol=1e-9)
@@ -133,8 +134,8 @@ def test_quantization_rounds_the_unquantized_reading():
     p = SC.load_sensor_params()
     pr = dataclasses.replace(p, quantize=False)
     W = np.array([5.0, -3.0, 400.0, 1.0, 2.0, -0.5])
-    _, cq = run(p, SC.rest_state(p, W, 0.01), [W] * 300, 0.01)
-    _, cr = run(pr, SC.rest_state(pr, W, 0.01), [W] * 300, 0.01)
+    _, cq = run(p, SC.initial_state(p, SC.SensorInputs(W), step_s=0.01)[0], [W] * 300, 0.01)
+    _, cr = run(pr, SC.initial_state(pr, SC.SensorInputs(W), step_s=0.01)[0], [W] * 300, 0.01)
     assert np.all(cq == np.round(cq))
     assert not np.all(cr == np.round(cr))
     np.testing.assert_array_equal(cq, np.floor(cr + 0.5))
@@ -148,12 +149,12 @@ def test_saturation_at_32767_counts(quiet):
     assert ref[2] > 40000
     for quant in (True, False):
         p = dataclasses.replace(quiet, quantize=quant)
-        _, c = run(p, SC.rest_state(p, W, 0.01), [W] * 3, 0.01)
+        _, c = run(p, SC.initial_state(p, SC.SensorInputs(W), step_s=0.01)[0], [W] * 3, 0.01)
         assert c[-1, 2] == 32767.0
-        _, c = run(p, SC.rest_state(p, -W, 0.01), [-W] * 3, 0.01)
+        _, c = run(p, SC.initial_state(p, SC.SensorInputs(-W), step_s=0.01)[0], [-W] * 3, 0.01)
         assert c[-1, 2] == -32767.0
     p = dataclasses.replace(quiet, saturate=False, quantize=False)
-    _, c = run(p, SC.rest_state(p, W, 0.01), [W] * 3, 0.01)
+    _, c = run(p, SC.initial_state(p, SC.SensorInputs(W), step_s=0.01)[0], [W] * 3, 0.01)
     np.testing.assert_allclose(c[-1], ref, rtol=1e-12)
 
 
@@ -165,7 +166,7 @@ def test_drift_has_24_hour_period_and_its_amplitude():
     assert RAW["drift"]["period_s"] == pytest.approx(24 * 3600.0, rel=0.05)  # report 4.1.2
     h = 60.0
     n = 3 * 1440
-    st = SC.rest_state(p, np.zeros(6), h)
+    st = SC.initial_state(p, SC.SensorInputs(np.zeros(6)), step_s=h)[0]
     _, c = run(p, st, [np.zeros(6)] * n, h)
     t_start = h * np.arange(n)
     amp = K_AD * np.array(RAW["amplifier"]["gain"]) * np.diag(raw_S_V()) * np.array(RAW["drift"]["amplitude"])
@@ -179,36 +180,36 @@ def test_drift_has_24_hour_period_and_its_amplitude():
     np.testing.assert_allclose(np.diff(up) * h, T, atol=h)
     # Off: no drift at all.
     q = dataclasses.replace(p, drift_enabled=False)
-    _, c0 = run(q, SC.rest_state(q, np.zeros(6), h), [np.zeros(6)] * 50, h)
+    _, c0 = run(q, SC.initial_state(q, SC.SensorInputs(np.zeros(6)), step_s=h)[0], [np.zeros(6)] * 50, h)
     np.testing.assert_allclose(c0, np.tile(raw_bias_counts(), (50, 1)), rtol=0, atol=1e-9)
 
 
 def test_step_is_pure_and_time_is_k_times_h():
     p = SC.load_sensor_params()
-    st = SC.rest_state(p, None, 0.01)
+    st = SC.initial_state(p, SC.SensorInputs(np.zeros(6)), step_s=0.01)[0]
     x0 = st.x.copy()
     rng_state = st.rng_ground.bit_generator.state
-    s1, c1 = SC.sensor_step(p, st, np.zeros(6), 0.01)
-    s2, c2 = SC.sensor_step(p, st, np.zeros(6), 0.01)
-    np.testing.assert_array_equal(c1, c2)
+    s1, o1 = SC.step(p, st, SC.SensorInputs(np.zeros(6)), 0.01)
+    s2, o2 = SC.step(p, st, SC.SensorInputs(np.zeros(6)), 0.01)
+    np.testing.assert_array_equal(o1.adc, o2.adc)
     np.testing.assert_array_equal(s1.x, s2.x)
     np.testing.assert_array_equal(st.x, x0)
     assert st.rng_ground.bit_generator.state == rng_state
     s = st
     for _ in range(1000):
-        s, _ = SC.sensor_step(p, s, np.zeros(6), 0.01)
+        s, _ = SC.step(p, s, SC.SensorInputs(np.zeros(6)), 0.01)
     assert s.time_s == 1000 * 0.01 and s.k == 1000
     # A new step size re-bases the clock at the current time (no accumulated sum).
-    s, _ = SC.sensor_step(p, s, np.zeros(6), 1.0 / 2900.0)
+    s, _ = SC.step(p, s, SC.SensorInputs(np.zeros(6)), 1.0 / 2900.0)
     assert s.time_s == pytest.approx(10.0 + 1.0 / 2900.0, abs=1e-15)
 
 
 def test_bad_inputs_are_refused():
     p = SC.load_sensor_params()
-    st = SC.rest_state(p, None, 0.01)
+    st = SC.initial_state(p, SC.SensorInputs(np.zeros(6)), step_s=0.01)[0]
     with pytest.raises(ValueError, match="shape"):
-        SC.sensor_step(p, st, np.zeros(5), 0.01)
+        SC.step(p, st, SC.SensorInputs(np.zeros(5)), 0.01)
     with pytest.raises(ValueError, match="finite"):
-        SC.sensor_step(p, st, [np.nan] + [0.0] * 5, 0.01)
+        SC.step(p, st, SC.SensorInputs([np.nan] + [0.0] * 5), 0.01)
     with pytest.raises(ValueError, match="step"):
-        SC.sensor_step(p, st, np.zeros(6), 0.0)
+        SC.step(p, st, SC.SensorInputs(np.zeros(6)), 0.0)

@@ -54,12 +54,13 @@ def rel_std_of_sample_std(h, n):
 def noise_record(params, h, seconds, wrench=np.zeros(6)):
     """Readings minus their noise-free values, (n, 6) counts (quantization off)."""
     p = dataclasses.replace(params, quantize=False)
-    st = SC.rest_state(p, wrench, h)
+    st = SC.initial_state(p, SC.SensorInputs(wrench), step_s=h)[0]
     clean = SC.s_proc(p) @ wrench + SC.bias_counts(p)
     n = int(round(seconds / h))
     out = np.empty((n, 6))
     for i in range(n):
-        st, out[i] = SC.sensor_step(p, st, wrench, h)
+        st, o = SC.step(p, st, SC.SensorInputs(wrench), h)
+        out[i] = o.adc
     return out - clean
 
 
@@ -169,10 +170,11 @@ def test_unloaded_sensor_meets_report_4_1_1():
     peaks = []
     for seed in range(1, 21):
         p = dataclasses.replace(p0, seed=seed)
-        st = SC.rest_state(p, None, 0.01)
+        st = SC.initial_state(p, SC.SensorInputs(np.zeros(6)), step_s=0.01)[0]
         c = np.empty((100, 6))
         for k in range(100):
-            st, c[k] = SC.sensor_step(p, st, np.zeros(6), 0.01)
+            st, o = SC.step(p, st, SC.SensorInputs(np.zeros(6)), 0.01)
+            c[k] = o.adc
         W = (c - SC.bias_counts(p)) @ C.T
         peaks.append(np.abs(W).max(axis=0))
     peaks = np.array(peaks)
