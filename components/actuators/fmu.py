@@ -1,30 +1,20 @@
 """FMU adapter of the six leg actuators with forward kinematics (``actuators``).
 
-Maps FMI variables to :mod:`.servo` (the leg loops, report 2.4) and
-:mod:`..stewart.kinematics` (forward kinematics, report 2.5); no physics here. The servo
-runs at its own 2900 Hz tick: an FMU step of d/2900 s runs d ticks. The run starts at
-rest at the leg lengths the leg commands ask for at initialization (FMI initialization
-propagates the controller's initial command here), so no start-up transient appears.
-
-Forward kinematics per tick: the pose by Newton-Raphson from the previous pose (report
-eq 2.23), the twist from the leg rates after the "velocity" filters (eq 2.24-2.29) and
-its derivative from the leg accelerations after the "acceleration" filters (eq 2.30-2.34),
-with angular rates in {I}.
+Maps FMI variables to :mod:`.core` (the leg loops of report 2.4 and the forward
+kinematics of report 2.5); no physics here. The servo runs at its own 2900 Hz tick: an
+FMU step of d/2900 s runs d ticks. The run starts at rest at the leg lengths the leg
+commands ask for at initialization (FMI initialization propagates the controller's
+initial command here), so no start-up transient appears.
 """
 from __future__ import annotations
 
-import numpy as np
-
-from ..fmu_adapter import (POSE_LABELS, POSE_UNITS, TWIST_DOT_UNITS, TWIST_UNITS, Var, VesAdapter,
-                           vector)
+from ..fmu_adapter import (POSE_LABELS, POSE_UNITS, TWIST_DOT_LABELS, TWIST_DOT_UNITS, TWIST_LABELS,
+                           TWIST_UNITS, CoreAdapter, Var, vector)
 from ..stewart.fmu_support import DEFAULT_GEOMETRY, GEOMETRY_FILE, geometry_of
-from ..stewart.kinematics import (forward_acceleration, forward_kinematics, forward_velocity,
-                                  inverse_kinematics)
-from . import servo
+from . import core, servo
 
 _DEFAULTS = servo.ServoParams.from_geometry(DEFAULT_GEOMETRY)
-_HOME_COUNTS = np.rint((inverse_kinematics(DEFAULT_GEOMETRY, DEFAULT_GEOMETRY.home_pose)
-                        - DEFAULT_GEOMETRY.leg_offset_m) * _DEFAULTS.counts_per_m)
+_HOME_COUNTS = core.command_counts(core.ActuatorParams(_DEFAULTS, DEFAULT_GEOMETRY), DEFAULT_GEOMETRY.home_pose)
 _LOCATIONS = ", ".join(servo.FILTER_LOCATIONS)
 
 
@@ -38,7 +28,7 @@ def _filter_vars(n: int, spec: servo.FilterSpec) -> list[Var]:
     ]
 
 
-class Actuators(VesAdapter):
+class Actuators(CoreAdapter):
     MODEL_NAME = "actuators"
     DESCRIPTION = ("Six VES leg actuators at 2900 Hz (report 2.4: Temposonics, PD, D/A, servo-amplifier, "
                    "valve and actuator, filters 1-3) with Stewart forward kinematics (report 2.5)")
@@ -71,56 +61,30 @@ class Actuators(VesAdapter):
                 POSE_UNITS, labels=POSE_LABELS),
         *vector("platform.velocity", 6, "real", "output",
                 "Platform velocity (v, omega) in {I} from the filtered leg rates", TWIST_UNITS,
-                labels=["vx", "vy", "vz", "wx", "wy", "wz"]),
+                labels=TWIST_LABELS),
         *vector("platform.acceleration", 6, "real", "output",
                 "Platform acceleration (a, omega_dot) in {I} from the filtered leg accelerations",
-                TWIST_DOT_UNITS, labels=["ax", "ay", "az", "dwx", "dwy", "dwz"]),
+                TWIST_DOT_UNITS, labels=TWIST_DOT_LABELS),
     ]
 
-    def initialize(self) -> None:
-        self._geometry = geometry_of(self)
+    CORE = core
+    INPUTS = core.ActuatorInputs
+    INPUT_MAP = {"leg_command": "leg.command"}
+    OUTPUT_MAP = {"leg_counts": "leg.counts", "leg_length": "leg.length", "leg_velocity": "leg.velocity",
+                  "leg_acceleration": "leg.acceleration", "leg_da_word": "leg.da_word",
+                  "leg_current_mA": "leg.current", "platform_pose": "platform.pose",
+                  "platform_twist": "platform.velocity", "platform_twist_dot": "platform.acceleration"}
+
+    def parameters(self, period_s: float) -> core.ActuatorParams:
+        geometry = geometry_of(self)
         filters = tuple(servo.FilterSpec(self.string(f"filter{i}.location"), self.integer(f"filter{i}.order"),
                                          self.scalar(f"filter{i}.cutoff")) for i in (1, 2, 3))
-        self._params = servo.ServoParams.from_geometry(
-            self._geometry, kp=self.scalar("kp"), kd=self.scalar("kd"),
+        return core.ActuatorParams(servo=servo.ServoParams.from_geometry(
+            geometry, kp=self.scalar("kp"), kd=self.scalar("kd"),
             valve_gain_extend_m_s_per_mA=self.scalar("valve.gain_extend"),
             valve_gain_retract_m_s_per_mA=self.scalar("valve.gain_retract"),
             valve_tau_s=self.scalar("valve.tau"),
             quantize_transducer=self.boolean("quantize.transducer"),
             quantize_da=self.boolean("quantize.da"),
             quantize_command=self.boolean("quantize.command"),
-            filters=filters)
-        self._state = servo.rest_state(self._params, self.vec("leg.command", 6))
-        self._pose = np.asarray(self._geometry.home_pose, dtype=float)
-        zeros = np.zeros(6)
-        self._publish_legs(self._state.counts, self._state.length, zeros, zeros, zeros, zeros)
-        self._publish_platform(self._state.length, zeros, zeros)
-
-    def advance(self, t: float, h: float) -> None:
-        ticks = round(h / self._params.sample_period_s)
-        # masters that keep time in whole nanoseconds (libcosim) hand 344 827 ns for a tick
-        if ticks < 1 or abs(ticks * self._params.sample_period_s - h) > 1e-9 * ticks:
-            raise ValueError(f"actuators step {h} s is not a whole number of servo ticks "
-                             f"({self._params.sample_period_s} s, 2900 Hz)")
-        command = self.vec("leg.command", 6)
-        for _ in range(ticks):
-            self._state, out = servo.servo_step(self._params, self._state, command)
-            self._publish_platform(out.length, out.velocity_fk, out.acceleration_fk)
-        self._publish_legs(out.counts, out.length, out.velocity, out.acceleration, out.da_word, out.current_mA)
-
-    def _publish_legs(self, counts, length, velocity, acceleration, da_word, current) -> None:
-        self.put("leg.counts", counts)
-        self.put("leg.length", length)
-        self.put("leg.velocity", velocity)
-        self.put("leg.acceleration", acceleration)
-        self.put("leg.da_word", da_word)
-        self.put("leg.current", current)
-
-    def _publish_platform(self, lengths, lengths_dot, lengths_ddot) -> None:
-        geom = self._geometry
-        self._pose = forward_kinematics(geom, lengths, guess=self._pose)
-        twist = forward_velocity(geom, self._pose, lengths_dot)
-        twist_dot = forward_acceleration(geom, self._pose, twist, lengths_ddot)
-        self.put("platform.pose", self._pose)
-        self.put("platform.velocity", twist)
-        self.put("platform.acceleration", twist_dot)
+            filters=filters), geometry=geometry)
