@@ -34,3 +34,15 @@ def test_bad_payloads_are_refused():
         PayloadParams(-1.0)
     with pytest.raises(ValueError, match="symmetric"):
         PayloadParams(1.0, inertia_kg_m2=[[1, 0.5, 0], [0, 1, 0], [0, 0, 1]])
+
+
+def test_core_outputs_zero_before_the_first_step_then_the_sampled_reaction():
+    # appendix E's sample and hold: nothing is sampled before t_0, then each step holds the
+    # reaction to the acceleration sampled at its start
+    from components.payload import core
+    p = PayloadParams(12.0)
+    a = np.array([1.0, -2.0, 3.0, 0.0, 0.0, 0.0])
+    state, out = core.initial_state(p, core.PayloadInputs(a))
+    np.testing.assert_array_equal(out.wrench, np.zeros(6))
+    state, out = core.step(p, state, core.PayloadInputs(a), 0.01)
+    np.testing.assert_array_equal(out.wrench, payload_wrench(p, a))
