@@ -1,4 +1,4 @@
-"""Appendix D of the report against the exact ZOH of components/controller/admittance.py.
+"""Appendix D of the report against the exact ZOH of components/modal/discrete.py.
 
     python analysis/admittance_discretization.py [model.toml]   # default: report table 4.1
 
@@ -6,7 +6,7 @@ For every mode of the model (table 4.1: the six decoupled axes) it prints the st
 response error at the 100 Hz sample points over 10 s, against the closed-form response
 to a unit modal force held from t = 0, of
 
-* ``exact``: the block matrix exponential (what the controller runs);
+* ``exact``: the block matrix exponential (what the controller's admittance model runs);
 * ``D.7+D.8 printed``: phi from the report's closed forms D.7 and Gamma from D.4 with
   A^-1 as printed in D.8 (element (1,2) = -1/omega; the inverse has -1/omega^2);
 * ``D.7+D.8 fixed``: the same with the correct A^-1;
@@ -29,6 +29,7 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 from components.controller import admittance as adm  # noqa: E402
+from components.modal import zoh  # noqa: E402
 
 H = 0.01
 N = 1000
@@ -74,7 +75,7 @@ def mode_errors(w: float, z: float) -> dict:
     scale = 1.0 / (w * w)
     A = np.array([[0.0, 1.0], [-w * w, -2 * z * w]])
     B = np.array([0.0, 1.0])
-    phi, gamma = adm.zoh(A, B[:, None], H)
+    phi, gamma = zoh(A, B[:, None], H)
     res = {"exact": np.max(np.abs(run(phi, gamma[:, 0], N) - ref)) / scale}
     if z < 1:
         ph = report_phi(w, z, H)

@@ -32,7 +32,7 @@ def reference(t_end: float = 8.0, rtol: float = 1e-10, include_plates: bool = Tr
     params = core.RobotParams(model=model, trajectory=trajectory.make_trajectory(model, motions),
                               **({} if include_plates else {"top_plate_mass_kg": 0.0, "adapter_plate_mass_kg": 0.0}))
     base = load_admittance_model(ROOT / "components" / "controller" / "table_4_1.toml")
-    return simulate(params, base, load_geometry().home_pose, t_end, rtol=rtol)
+    return simulate(params, base.modes, load_geometry().home_pose, t_end, rtol=rtol)
 
 
 def compare(results, ref) -> list[tuple[str, float, float, float]]:

@@ -3,12 +3,14 @@
 Modules: :mod:`.trajectory` (report C.8-C.10), :mod:`.safety` (report C, Safety
 Checks), :mod:`.legs` (report C.13), :mod:`.force` (force measurement, report C.1),
 :mod:`.gravity` (gravity compensation, report appendix B), :mod:`.admittance`
-(admittance model, report C.2-C.7 and appendix D, exact ZOH), :mod:`.calibration`
-(calibration routine and file, report 2.3), :mod:`.core` (the control loop in
-trajectory, admittance, calibration and collection mode, figs 2.12-2.13).
+(admittance model, report C.2-C.7 and appendix D, exact ZOH; also the core of the
+``admittance`` FMU), :mod:`.calibration` (calibration routine and file, report 2.3),
+:mod:`.core` (the control loop in trajectory, admittance, calibration and collection
+mode, figs 2.12-2.13), :mod:`.setup` (the parameters from plain values and data files).
 """
 
 from .admittance import (
+    AdmittanceInputs,
     AdmittanceModel,
     AdmittanceParams,
     discretize,
@@ -23,7 +25,6 @@ from .core import (
     ControllerOutputs,
     ControllerParams,
     ControllerState,
-    initial_outputs,
     initial_state,
     outputs,
     step,
@@ -40,10 +41,10 @@ __all__ = [
     "ControllerOutputs",
     "ControllerParams",
     "ControllerState",
-    "initial_outputs",
     "initial_state",
     "outputs",
     "step",
+    "AdmittanceInputs",
     "AdmittanceModel",
     "AdmittanceParams",
     "discretize",

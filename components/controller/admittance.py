@@ -30,18 +30,18 @@ State space used (:func:`discretize`)
 * physical, 12 states s = (x, x_dot), A = [[0, I], [-M^-1 K, -M^-1 C]],
   B = [[0], [M^-1]]: when C is not modal (coupled damping), or on request.
 Both are exact representations of the same continuous system, so the choice changes
-rounding only; when the diagonal test is in doubt the 12-state form is taken.
+rounding only; when the diagonal test is in doubt the 12-state form is taken. The modal
+mathematics (the modal state space, the modes of M, C, K) is :mod:`..modal.model`'s.
 
 Exact zero-order hold (report D.4-D.5)
 --------------------------------------
-With the wrench held over each period h,
+With the wrench held over each period h, s_{n+1} = phi s_n + Gamma W_n with phi and
+Gamma from one block exponential (:func:`..modal.discrete.zoh`), valid for any damping
+(zeta < 1, = 1, > 1, zero frequency) and any coupling.
 
-    s_{n+1} = phi s_n + Gamma W_n,     [[phi, Gamma], [0, I]] = expm([[A, B], [0, 0]] h),
-
-valid for any damping (zeta < 1, = 1, > 1, zero frequency) and any coupling. The
-report's closed forms (D.7) divide by sqrt(1 - zeta^2) and hold for 0 <= zeta < 1
-only; its D.4 also needs A^-1, which does not exist for a zero-frequency mode; the
-block exponential needs neither.
+Calling convention (docs/CONVENTIONS.md): :func:`initial_state` and :func:`step` with
+:class:`AdmittanceInputs` (the wrench) and :class:`AdmittanceOutputs`; the parameters
+are the model discretised at the period (:func:`discretize`), the state s.
 
 Outputs (report C.7) at the sample points: x = Cx s, xd = Cv s, and
 xdd = Ca s + Da W. At t_{n+1} the next wrench has not been sampled yet, so the
@@ -71,13 +71,18 @@ frequencies or damping ratios.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import scipy.linalg
 
+from ..arrays import read_only
 from ..datafile import Reader, read_toml
+from ..modal.discrete import zoh
+from ..modal.model import (MODAL_TOL, ModalModel, from_physical, modal_problems, modal_state_space,
+                           modes_of_physical)
 
 __all__ = [
     "SYMMETRY_RTOL",
@@ -85,6 +90,7 @@ __all__ = [
     "MODAL_TOL",
     "AdmittanceModel",
     "AdmittanceParams",
+    "AdmittanceInputs",
     "AdmittanceState",
     "AdmittanceOutputs",
     "physical_model",
@@ -94,7 +100,6 @@ __all__ = [
     "initial_state",
     "outputs",
     "step",
-    "zoh",
 ]
 
 #: Largest |A - A^T| / max|A| accepted as symmetric for M and K. Values typed into a
@@ -106,18 +111,10 @@ SYMMETRY_RTOL = 1e-9
 #: M^-1 at double precision); K is refused as negative when its smallest eigenvalue
 #: is below -this times its largest magnitude (rounding of a singular K is allowed).
 DEFINITE_RTOL = 1e-12
-#: Phi^T C Phi counts as diagonal when its largest off-diagonal entry is at most this
-#: times its largest entry. Rounding in eigh leaves ~1e-15 for a well-conditioned M;
-#: a coupling this small changes the response by no more than the same fraction.
-MODAL_TOL = 1e-12
+#: MODAL_TOL (from :mod:`..modal.model`): Phi^T C Phi counts as diagonal within it.
 
 _FORMS = ("auto", "modal", "physical")
-
-
-def _ro(a) -> np.ndarray:
-    arr = np.array(a, dtype=float)
-    arr.setflags(write=False)
-    return arr
+_ZERO6 = read_only(np.zeros(6))
 
 
 # --- continuous model and validation ---------------------------------------------
@@ -159,6 +156,22 @@ class AdmittanceModel:
         """Number of modes (6 for physical data)."""
         return 6 if self.kind == "physical" else int(self.omega.shape[0])
 
+    @property
+    def modes(self) -> ModalModel:
+        """The model as a :class:`~..modal.model.ModalModel` (omega, zeta, Phi).
+
+        Modal data as given; physical data through the mass-normalised eigenvectors of
+        K v = lambda M v (:func:`~..modal.model.from_physical`), which needs modal damping.
+
+        Raises
+        ------
+        ValueError
+            Physical data whose C is not modal.
+        """
+        if self.kind == "modal":
+            return ModalModel(self.omega, self.zeta, self.Phi)
+        return from_physical(self.M, self.C, self.K)
+
 
 def _matrix_problems(name: str, A: np.ndarray, kind: str) -> list[tuple[str, str]]:
     """Problems of a 6x6 M (kind "spd") or K (kind "psd"); [] if fine."""
@@ -195,28 +208,6 @@ def _physical_problems(M, C, K) -> list[tuple[str, str]]:
     return _matrix_problems("M", M, "spd") + _matrix_problems("K", K, "psd")
 
 
-def _modal_problems(omega, zeta, Phi) -> list[tuple[str, str]]:
-    out = []
-    for name, a, nd in (("omega", omega, 1), ("zeta", zeta, 1), ("Phi", Phi, 2)):
-        if a.ndim != nd or a.size == 0:
-            out.append((name, f"must be a {'vector' if nd == 1 else '6 x n matrix'}, got shape {a.shape}"))
-        elif not np.all(np.isfinite(a)):
-            out.append((name, "must contain finite numbers only"))
-    if out:
-        return out
-    n = omega.shape[0]
-    if zeta.shape != (n,):
-        out.append(("zeta", f"must have one entry per mode ({n}, as omega), got {zeta.shape[0]}"))
-    if Phi.shape != (6, n):
-        out.append(("Phi", f"must be 6 x n with n = {n} modes (rows x, y, z, alpha, beta, gamma; "
-                           f"one column per mode), got shape {Phi.shape}"))
-    if np.any(omega < 0):
-        out.append(("omega", f"natural frequencies must be >= 0, got {omega.tolist()}"))
-    if np.any(zeta < 0):
-        out.append(("zeta", f"damping ratios must be >= 0 (negative damping is unstable), got {zeta.tolist()}"))
-    return out
-
-
 def _raise(problems, what="admittance model"):
     raise ValueError(f"invalid {what}: " + "; ".join(f"{f}: {t}" for f, t in problems))
 
@@ -245,7 +236,7 @@ def physical_model(M, C, K, source: str = "<memory>", description: str = "") -> 
     problems = _physical_problems(M, C, K)
     if problems:
         _raise(problems)
-    return AdmittanceModel("physical", M=_ro(0.5 * (M + M.T)), C=_ro(C), K=_ro(0.5 * (K + K.T)),
+    return AdmittanceModel("physical", M=read_only(0.5 * (M + M.T)), C=read_only(C), K=read_only(0.5 * (K + K.T)),
                            source=str(source), description=description)
 
 
@@ -269,10 +260,10 @@ def modal_model(omega, zeta, Phi, source: str = "<memory>", description: str = "
     omega, zeta, Phi = (np.array(a, dtype=float) for a in (omega, zeta, Phi))
     if Phi.ndim == 1 and omega.ndim == 1 and omega.shape == (1,) and Phi.shape == (6,):
         Phi = Phi.reshape(6, 1)
-    problems = _modal_problems(omega, zeta, Phi)
+    problems = modal_problems(omega, zeta, Phi)
     if problems:
         _raise(problems)
-    return AdmittanceModel("modal", omega=_ro(omega), zeta=_ro(zeta), Phi=_ro(Phi),
+    return AdmittanceModel("modal", omega=read_only(omega), zeta=read_only(zeta), Phi=read_only(Phi),
                            source=str(source), description=description)
 
 
@@ -328,7 +319,7 @@ def load_admittance_model(path) -> AdmittanceModel:
     zeta = rd.array(t, "zeta", "modal.zeta", (None,), nonnegative=True)
     Phi = rd.array(t, "Phi", "modal.Phi", (6, None))
     if omega is not None and zeta is not None and Phi is not None:
-        for f, text in _modal_problems(omega, zeta, Phi):
+        for f, text in modal_problems(omega, zeta, Phi):
             rd.problem(f"modal.{f}", text)
     elif omega is not None:
         # report the mode counts too when another field is already malformed
@@ -342,33 +333,6 @@ def load_admittance_model(path) -> AdmittanceModel:
 
 
 # --- discretisation ------------------------------------------------------------------
-
-def zoh(A, B, h: float) -> tuple[np.ndarray, np.ndarray]:
-    """Exact zero-order-hold discretisation (report D.4), one block exponential.
-
-    Parameters
-    ----------
-    A : array_like, (N, N)
-    B : array_like, (N, m)
-    h : float
-        Hold period, s.
-
-    Returns
-    -------
-    phi : ndarray, (N, N)
-        e^{A h}.
-    Gamma : ndarray, (N, m)
-        int_0^h e^{A tau} d tau B.
-    """
-    A = np.asarray(A, dtype=float)
-    B = np.asarray(B, dtype=float)
-    N, m = B.shape
-    big = np.zeros((N + m, N + m))
-    big[:N, :N] = A * h
-    big[:N, N:] = B * h
-    E = scipy.linalg.expm(big)
-    return E[:N, :N], E[:N, N:]
-
 
 @dataclass(frozen=True)
 class AdmittanceParams:
@@ -398,6 +362,9 @@ class AdmittanceParams:
     lift : ndarray (N, 12) or None
         s0 = lift @ (x0, xd0); None when the physical state does not determine the
         modal state (rank(Phi) < n, e.g. more modes than coordinates).
+    x0, xd0 : ndarray, (6,)
+        Initial condition: displacement (m, rad) and rate (m/s, rad/s) the run starts
+        from (zeros by default), checked to be a state of the model.
     """
 
     model: AdmittanceModel
@@ -413,24 +380,16 @@ class AdmittanceParams:
     modal_stiffness: np.ndarray | None = None
     modal_damping: np.ndarray | None = None
     lift: np.ndarray | None = None
+    x0: np.ndarray = field(default_factory=lambda: _ZERO6)
+    xd0: np.ndarray = field(default_factory=lambda: _ZERO6)
 
     @property
     def n_states(self) -> int:
         return int(self.phi.shape[0])
 
 
-def _modal_of_physical(model: AdmittanceModel):
-    """Mass-normalised eigenvectors of K v = lambda M v, and whether C is modal."""
-    lam, Phi = scipy.linalg.eigh(model.K, model.M)
-    lam = np.clip(lam, 0.0, None)  # K is PSD: negatives are rounding
-    P = Phi.T @ model.C @ Phi
-    off = P - np.diag(np.diag(P))
-    scale = float(np.max(np.abs(P)))
-    modal = float(np.max(np.abs(off))) <= MODAL_TOL * scale if scale > 0 else True
-    return lam, Phi, np.diag(P).copy(), modal
-
-
-def discretize(model: AdmittanceModel, period_s: float, form: str = "auto") -> AdmittanceParams:
+def discretize(model: AdmittanceModel, period_s: float, form: str = "auto", *, x0=None,
+               xd0=None) -> AdmittanceParams:
     """Exact ZOH discretisation of an admittance model at the control period.
 
     Parameters
@@ -448,22 +407,32 @@ def discretize(model: AdmittanceModel, period_s: float, form: str = "auto") -> A
     -------
     AdmittanceParams
 
+    x0, xd0 : array_like (6,), optional
+        Initial displacement (m and rad) and rate (m/s and rad/s); zeros by default.
+
     Raises
     ------
     ValueError
-        Bad period or form.
+        Bad period or form, or an (x0, xd0) that is not a state of the model: a modal
+        set whose Phi does not span x0 (fewer modes than coordinates), or more modes
+        than coordinates (the modal state is not determined) with a non-zero x0 or xd0.
     """
     h = float(period_s)
     if not (math.isfinite(h) and h > 0.0):
         raise ValueError(f"admittance period_s must be finite and > 0, got {period_s!r}")
     if form not in _FORMS:
         raise ValueError(f"admittance form must be one of {', '.join(_FORMS)}, got {form!r}")
+    params = _discretize(model, h, form)
+    z = _initial_condition(params, x0, xd0)
+    return replace(params, x0=read_only(z[:6]), xd0=read_only(z[6:]))
+
+
+def _discretize(model: AdmittanceModel, h: float, form: str) -> AdmittanceParams:
     if model.kind == "modal":
         if form == "physical":
             raise ValueError("the 12-state physical form needs M, C and K; this model is modal data")
-        Phi = np.array(model.Phi)
-        k = np.array(model.omega) ** 2
-        d = 2.0 * np.array(model.zeta) * np.array(model.omega)
+        modes = model.modes
+        Phi = np.array(modes.Phi)
         lift = None
         n = Phi.shape[1]
         if n <= 6 and np.linalg.matrix_rank(Phi) == n:
@@ -471,8 +440,8 @@ def discretize(model: AdmittanceModel, period_s: float, form: str = "auto") -> A
             lift = np.zeros((2 * n, 12))
             lift[:n, :6] = pinv
             lift[n:, 6:] = pinv
-        return _modal_params(model, h, Phi, k, d, lift)
-    lam, Phi, d, is_modal = _modal_of_physical(model)
+        return _modal_params(model, h, Phi, modes.stiffness, modes.damping, lift)
+    lam, Phi, d, is_modal = modes_of_physical(model.M, model.C, model.K)
     if form == "modal" and not is_modal:
         raise ValueError("C is not modal (Phi^T C Phi is not diagonal): use the physical form")
     if form == "modal" or (form == "auto" and is_modal):
@@ -485,25 +454,36 @@ def discretize(model: AdmittanceModel, period_s: float, form: str = "auto") -> A
     return _physical_params(model, h)
 
 
+def _initial_condition(params: AdmittanceParams, x0, xd0) -> np.ndarray:
+    """(x0, xd0), (12,), checked to be a state of the discretised model."""
+    x0 = np.zeros(6) if x0 is None else _vec6("x0", x0)
+    xd0 = np.zeros(6) if xd0 is None else _vec6("xd0", xd0)
+    z = np.concatenate([x0, xd0])
+    if np.any(z):
+        _lifted(params, z)
+    return z
+
+
+def _lifted(params: AdmittanceParams, z: np.ndarray) -> np.ndarray:
+    """The state s of the physical (x, xd) = z; ValueError if the model has none."""
+    if params.lift is None:
+        raise ValueError("a non-zero initial displacement or rate does not determine the modal state "
+                         f"of {params.Phi.shape[1]} modes with rank(Phi) < n modes")
+    s = params.lift @ z
+    back = np.concatenate([params.Cx @ s, params.Cv @ s])
+    if not np.allclose(back, z, rtol=1e-9, atol=1e-12 * max(1.0, float(np.max(np.abs(z))))):
+        raise ValueError(f"initial state (x0, xd0) = {z.tolist()} is not spanned by the mode shapes "
+                         f"Phi (closest reachable: {back.tolist()})")
+    return s
+
+
 def _modal_params(model, h, Phi, k, d, lift) -> AdmittanceParams:
-    n = Phi.shape[1]
-    A = np.zeros((2 * n, 2 * n))
-    A[:n, n:] = np.eye(n)
-    A[n:, :n] = -np.diag(k)
-    A[n:, n:] = -np.diag(d)
-    B = np.zeros((2 * n, 6))
-    B[n:, :] = Phi.T                       # report C.5: (Phi^T W) row i drives mode i
-    phi, Gamma = zoh(A, B, h)
-    Cx = np.zeros((6, 2 * n))
-    Cx[:, :n] = Phi
-    Cv = np.zeros((6, 2 * n))
-    Cv[:, n:] = Phi
-    Ca = Phi @ A[n:, :]                    # report C.7: Phi(-omega^2 eta - 2 zeta omega eta_dot)
-    Da = Phi @ Phi.T                       # report C.7: + Phi Phi^T W
-    return AdmittanceParams(model=model, period_s=h, form="modal", phi=_ro(phi), Gamma=_ro(Gamma),
-                            Cx=_ro(Cx), Cv=_ro(Cv), Ca=_ro(Ca), Da=_ro(Da), Phi=_ro(Phi),
-                            modal_stiffness=_ro(k), modal_damping=_ro(d),
-                            lift=None if lift is None else _ro(lift))
+    ss = modal_state_space(k, d, Phi)
+    phi, Gamma = zoh(ss.A, ss.B, h)
+    return AdmittanceParams(model=model, period_s=h, form="modal", phi=read_only(phi),
+                            Gamma=read_only(Gamma), Cx=ss.Cx, Cv=ss.Cv, Ca=ss.Ca, Da=ss.Da,
+                            Phi=read_only(Phi), modal_stiffness=read_only(k),
+                            modal_damping=read_only(d), lift=None if lift is None else read_only(lift))
 
 
 def _physical_params(model, h) -> AdmittanceParams:
@@ -521,11 +501,24 @@ def _physical_params(model, h) -> AdmittanceParams:
     eye = np.eye(6)
     Cx = np.hstack([eye, np.zeros((6, 6))])
     Cv = np.hstack([np.zeros((6, 6)), eye])
-    return AdmittanceParams(model=model, period_s=h, form="physical", phi=_ro(phi), Gamma=_ro(Gamma),
-                            Cx=_ro(Cx), Cv=_ro(Cv), Ca=_ro(A[6:, :]), Da=_ro(Mi), lift=_ro(np.eye(12)))
+    return AdmittanceParams(model=model, period_s=h, form="physical", phi=read_only(phi), Gamma=read_only(Gamma),
+                            Cx=read_only(Cx), Cv=read_only(Cv), Ca=read_only(A[6:, :]), Da=read_only(Mi), lift=read_only(np.eye(12)))
 
 
 # --- state and step ----------------------------------------------------------------
+
+class AdmittanceInputs(NamedTuple):
+    """Input of the admittance model.
+
+    Attributes
+    ----------
+    wrench : array_like, (6,)
+        The (dynamic) wrench W driving the model, forces N then moments N m, sampled
+        when a step begins and held over it (for the VES: about the {P} origin, in {I}).
+    """
+
+    wrench: np.ndarray
+
 
 @dataclass(frozen=True)
 class AdmittanceState:
@@ -566,36 +559,26 @@ def _vec6(name, v) -> np.ndarray:
     return a
 
 
-def initial_state(params: AdmittanceParams, x0=None, xd0=None) -> AdmittanceState:
-    """State with displacement x0 and rate xd0 (zeros by default).
+def initial_state(params: AdmittanceParams,
+                  inputs: AdmittanceInputs) -> tuple[AdmittanceState, AdmittanceOutputs]:
+    """The state at the initial condition ``params.x0``, ``params.xd0``, and its outputs.
 
     Parameters
     ----------
     params : AdmittanceParams
-    x0, xd0 : array_like (6,), optional
-        m and rad; m/s and rad/s.
+    inputs : AdmittanceInputs
+        The wrench acting at the initial time (it sets the initial acceleration).
 
-    Raises
-    ------
-    ValueError
-        If (x0, xd0) is not a state of the model: a modal set whose Phi does not
-        span x0 (fewer modes than coordinates), or more modes than coordinates
-        (the modal state is not determined) with a non-zero x0 or xd0.
+    Returns
+    -------
+    state : AdmittanceState
+    outputs : AdmittanceOutputs
+        x0, xd0 and the acceleration under ``inputs.wrench``.
     """
-    x0 = np.zeros(6) if x0 is None else _vec6("x0", x0)
-    xd0 = np.zeros(6) if xd0 is None else _vec6("xd0", xd0)
-    z = np.concatenate([x0, xd0])
-    if not np.any(z):
-        return AdmittanceState(_ro(np.zeros(params.n_states)))
-    if params.lift is None:
-        raise ValueError("a non-zero initial displacement or rate does not determine the modal state "
-                         f"of {params.Phi.shape[1]} modes with rank(Phi) < n modes")
-    s = params.lift @ z
-    back = np.concatenate([params.Cx @ s, params.Cv @ s])
-    if not np.allclose(back, z, rtol=1e-9, atol=1e-12 * max(1.0, float(np.max(np.abs(z))))):
-        raise ValueError(f"initial state (x0, xd0) = {z.tolist()} is not spanned by the mode shapes "
-                         f"Phi (closest reachable: {back.tolist()})")
-    return AdmittanceState(_ro(s))
+    z = np.concatenate([params.x0, params.xd0])
+    s = _lifted(params, z) if np.any(z) else np.zeros(params.n_states)
+    state = AdmittanceState(read_only(s))
+    return state, outputs(params, state, inputs.wrench)
 
 
 def outputs(params: AdmittanceParams, state: AdmittanceState, W) -> AdmittanceOutputs:
@@ -614,11 +597,12 @@ def outputs(params: AdmittanceParams, state: AdmittanceState, W) -> AdmittanceOu
     """
     s = state.s
     W = np.asarray(W, dtype=float)
-    return AdmittanceOutputs(x=_ro(params.Cx @ s), xd=_ro(params.Cv @ s),
-                             xdd=_ro(params.Ca @ s + params.Da @ W))
+    return AdmittanceOutputs(x=read_only(params.Cx @ s), xd=read_only(params.Cv @ s),
+                             xdd=read_only(params.Ca @ s + params.Da @ W))
 
 
-def step(params: AdmittanceParams, state: AdmittanceState, W) -> tuple[AdmittanceState, AdmittanceOutputs]:
+def step(params: AdmittanceParams, state: AdmittanceState, inputs: AdmittanceInputs,
+         h: float) -> tuple[AdmittanceState, AdmittanceOutputs]:
     """Advance one period under the held wrench W_n (report C.6, D.5).
 
     Parameters
@@ -626,8 +610,10 @@ def step(params: AdmittanceParams, state: AdmittanceState, W) -> tuple[Admittanc
     params : AdmittanceParams
     state : AdmittanceState
         State at t_n.
-    W : array_like, (6,)
-        Wrench sampled at t_n and held to t_{n+1}, N and N m.
+    inputs : AdmittanceInputs
+        The wrench sampled at t_n and held to t_{n+1}, N and N m.
+    h : float
+        Step, s: the period the model is discretised at (``params.period_s``).
 
     Returns
     -------
@@ -635,11 +621,19 @@ def step(params: AdmittanceParams, state: AdmittanceState, W) -> tuple[Admittanc
         State at t_{n+1}.
     outputs : AdmittanceOutputs
         x, xd at t_{n+1}; xdd at t_{n+1} under the held W_n (left limit).
+
+    Raises
+    ------
+    ValueError
+        A step other than the period, or a wrench that is not 6 numbers.
     """
-    W = np.asarray(W, dtype=float).reshape(-1)
+    if not math.isclose(h, params.period_s, rel_tol=1e-9):
+        raise ValueError(f"the admittance model is discretised for a step of {params.period_s} s, "
+                         f"not {h} s: its step must be constant")
+    W = np.asarray(inputs.wrench, dtype=float).reshape(-1)
     if W.shape != (6,):
         raise ValueError(f"admittance wrench must have 6 entries, got shape {W.shape}")
-    new = AdmittanceState(_ro(params.phi @ state.s + params.Gamma @ W))
+    new = AdmittanceState(read_only(params.phi @ state.s + params.Gamma @ W))
     return new, outputs(params, new, W)
 
 

@@ -9,15 +9,12 @@ idealised loop. The model's period is the FMU's step (rebuilt at the first doSte
 """
 from __future__ import annotations
 
-import math
-
-from ..fmu_adapter import (POSE_ACCEL_UNITS, POSE_LABELS, POSE_RATE_UNITS, POSE_UNITS, Var,
-                           VesAdapter, WRENCH_UNITS, vector)
+from ..fmu_adapter import (POSE_ACCEL_UNITS, POSE_LABELS, POSE_RATE_UNITS, POSE_UNITS, WRENCH_LABELS,
+                           WRENCH_UNITS, CoreAdapter, Var, vector)
 from . import admittance
 
 
-
-class Admittance(VesAdapter):
+class Admittance(CoreAdapter):
     MODEL_NAME = "admittance"
     DESCRIPTION = ("Admittance model M xdd + C xd + K x = W in the six platform coordinates, exact ZOH "
                    "(report C.2-C.7, appendix D): an ideal emulated base")
@@ -31,7 +28,7 @@ class Admittance(VesAdapter):
                 POSE_LABELS),
         *vector("initial.velocity", 6, "real", "parameter", "Initial rate", POSE_RATE_UNITS, 0.0, POSE_LABELS),
         *vector("wrench", 6, "real", "input", "Wrench on the base, sampled when a step begins", WRENCH_UNITS,
-                0.0, ["Fx", "Fy", "Fz", "Mx", "My", "Mz"]),
+                0.0, WRENCH_LABELS),
         *vector("displacement", 6, "real", "output", "Displacement x", POSE_UNITS, labels=POSE_LABELS,
                 init_depends_on_inputs=False),
         *vector("velocity", 6, "real", "output", "Rate xd", POSE_RATE_UNITS, labels=POSE_LABELS,
@@ -40,28 +37,14 @@ class Admittance(VesAdapter):
                 labels=POSE_LABELS),
     ]
 
-    def initialize(self) -> None:
+    CORE = admittance
+    INPUTS = admittance.AdmittanceInputs
+    INPUT_MAP = {"wrench": "wrench"}
+    OUTPUT_MAP = {"x": "displacement", "xd": "velocity", "xdd": "acceleration"}
+    PERIOD_DEPENDENT = True
+
+    def parameters(self, period_s: float) -> admittance.AdmittanceParams:
         path = self.string("admittance.file")
-        self._model = admittance.load_admittance_model(path) if path else admittance.DEFAULT_MODEL
-        self._build(0.01)
-        self._publish(admittance.outputs(self._params, self._state, self.vec("wrench", 6)))
-
-    def _build(self, period_s: float) -> None:
-        self._params = admittance.discretize(self._model, period_s, self.string("admittance.form"))
-        self._state = admittance.initial_state(self._params, self.vec("initial.displacement", 6),
-                                               self.vec("initial.velocity", 6))
-        self._steps = 0
-
-    def advance(self, t: float, h: float) -> None:
-        if not math.isclose(h, self._params.period_s, rel_tol=1e-9):
-            if self._steps:
-                raise ValueError("the admittance model's step must be constant")
-            self._build(h)
-        self._state, out = admittance.step(self._params, self._state, self.vec("wrench", 6))
-        self._steps += 1
-        self._publish(out)
-
-    def _publish(self, out) -> None:
-        self.put("displacement", out.x)
-        self.put("velocity", out.xd)
-        self.put("acceleration", out.xdd)
+        model = admittance.load_admittance_model(path) if path else admittance.DEFAULT_MODEL
+        return admittance.discretize(model, period_s, self.string("admittance.form"),
+                                     x0=self.vec("initial.displacement", 6), xd0=self.vec("initial.velocity", 6))

@@ -32,6 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..arrays import read_only
 from ..datafile import Reader, read_toml
 
 __all__ = [
@@ -48,12 +49,6 @@ __all__ = [
 
 #: report 2.3: "sampled one hundred times".
 CALIBRATION_SAMPLES = 100
-
-
-def _ro(a) -> np.ndarray:
-    arr = np.array(a, dtype=float)
-    arr.setflags(write=False)
-    return arr
 
 
 @dataclass(frozen=True)
@@ -84,7 +79,7 @@ class Calibration:
             a = np.array(getattr(self, name), dtype=float).reshape(-1)
             if a.shape != (6,) or not np.all(np.isfinite(a)):
                 raise ValueError(f"Calibration.{name} must be 6 finite numbers, got {a.tolist()}")
-            object.__setattr__(self, name, _ro(a))
+            object.__setattr__(self, name, read_only(a))
         if np.any(self.std_counts < 0):
             raise ValueError(f"Calibration.std_counts must be >= 0, got {self.std_counts.tolist()}")
         if isinstance(self.samples, bool) or int(self.samples) != self.samples or self.samples < 2:
@@ -152,7 +147,7 @@ class CalibrationState:
 
 def initial_state() -> CalibrationState:
     """No samples yet."""
-    return CalibrationState(collected=_ro(np.zeros((0, 6))))
+    return CalibrationState(collected=read_only(np.zeros((0, 6))))
 
 
 def step(params: CalibrationParams, state: CalibrationState, counts,
@@ -178,7 +173,7 @@ def step(params: CalibrationParams, state: CalibrationState, counts,
     c = np.asarray(counts, dtype=float).reshape(-1)
     if c.shape != (6,):
         raise ValueError(f"adc counts must have 6 entries, got shape {c.shape}")
-    collected = _ro(np.vstack([state.collected, c]))
+    collected = read_only(np.vstack([state.collected, c]))
     if collected.shape[0] < params.samples:
         return CalibrationState(collected=collected)
     mean, std = statistics(collected)

@@ -1,6 +1,7 @@
 """VES control software core: the modes of testPlatform.c (report 2.3).
 
-One call of :func:`step` is one pass of the control loop. Modes
+Calling convention (docs/CONVENTIONS.md): :func:`initial_state` gives the state and
+outputs at t = 0, and one call of :func:`step` is one pass of the control loop. Modes
 (``ControllerParams.mode``):
 
 ``"trajectory"`` (report fig 2.13)
@@ -14,9 +15,9 @@ One call of :func:`step` is one pass of the control loop. Modes
     trajectory mode.
 ``"calibration"`` (report 2.3)
     the platform is held at the initial pose (default: home) while the A/D channels
-    are sampled ``calibration_samples`` (100) times; then the bias and standard
-    deviation per channel are published and ``calibration_done`` is set. The sensor
-    must be unloaded (:mod:`.calibration`).
+    are sampled ``calibration_samples`` (100) times; then the mean (the bias a later
+    run subtracts) and standard deviation per channel are published and
+    ``calibration_done`` is set. The sensor must be unloaded (:mod:`.calibration`).
 ``"collection"`` (report 2.3, data collection)
     the platform is held at the initial pose; the measured (and the static and
     dynamic) wrench is published every step for recording.
@@ -59,11 +60,13 @@ The checks compare
 * FLOW_LIMITS: the legs measured at t_n with those measured at t_{n-1} (skipped at
   the first step, which has no earlier measurement).
 
-Time is n * h from the integer step counter, never an accumulated t += h.
+Time is n * h from the integer step counter, never an accumulated t += h; a step's h
+must be the control period the parameters were built for.
 
 Initial outputs (t = 0) are the command at 0 and its legs (trajectory: the trajectory
 at 0; admittance: home + x0; calibration and collection: the initial pose); the
-wrench outputs are zero (nothing sampled yet). The initial pose must itself pass the
+wrench outputs are those of the initial inputs' A/D counts (so a run at rest starts
+consistent), zero without A/D counts. The initial pose must itself pass the
 KINEMATICS, MOTION_LIMITS, ACTUATOR_LIMITS, JOINT_LIMITS and COLLIDE checks;
 otherwise the controller starts tripped and commands the geometry's home pose (the
 parked platform, which the geometry file guarantees to be safe: the only pose known
@@ -94,6 +97,7 @@ import numpy as np
 
 from .. import frames
 from ..actuators.servo import ServoParams
+from ..arrays import read_only
 from ..stewart.geometry import StewartGeometry, load_geometry
 from . import admittance as adm
 from . import calibration as cal
@@ -112,25 +116,18 @@ from .trajectory import TrajectoryParams, TrajectorySample, evaluate, ramp_steps
 
 __all__ = [
     "MODES",
-    "IMPLEMENTED_MODES",
-    "PLANNED_MODES",
     "ControllerParams",
     "ControllerState",
     "ControllerInputs",
     "ControllerOutputs",
     "INITIAL_CHECKS",
     "initial_state",
-    "initial_outputs",
     "outputs",
     "step",
 ]
 
 #: Modes of testPlatform.c (report 2.3), all implemented.
 MODES = ("trajectory", "admittance", "calibration", "collection")
-#: Modes this core runs (kept for callers of the trajectory-only version).
-IMPLEMENTED_MODES = MODES
-#: Modes not implemented yet: none.
-PLANNED_MODES: tuple[str, ...] = ()
 
 #: Checks the initial command must pass (no inputs exist before the first step).
 INITIAL_CHECKS = (
@@ -141,14 +138,7 @@ INITIAL_CHECKS = (
     SafetyCode.COLLIDE,
 )
 
-_ZERO6 = np.zeros(6)
-_ZERO6.setflags(write=False)
-
-
-def _ro(a) -> np.ndarray:
-    arr = np.array(a, dtype=float)
-    arr.setflags(write=False)
-    return arr
+_ZERO6 = read_only(np.zeros(6))
 
 
 def _opt_vec6(name: str, v) -> np.ndarray | None:
@@ -157,7 +147,7 @@ def _opt_vec6(name: str, v) -> np.ndarray | None:
     a = np.array(v, dtype=float).reshape(-1)
     if a.shape != (6,) or not np.all(np.isfinite(a)):
         raise ValueError(f"{name} must be 6 finite numbers (x, y, z, alpha, beta, gamma), got {a.tolist()}")
-    return _ro(a)
+    return read_only(a)
 
 
 def _same_mounting(force: fm.ForceParams, gravity: GravityParams) -> bool:
@@ -271,14 +261,14 @@ class ControllerParams:
                 raise ValueError(f"admittance mode starts at home + admittance_x0 = {(home + x0).tolist()}, "
                                  f"but initial_pose = {pose.tolist()}; give one of them")
             if x0 is None:
-                x0 = _ro(pose - home)
+                x0 = read_only(pose - home)
             pose = home + x0
-            params = adm.discretize(self.admittance_model, h, self.admittance_form)
-            adm.initial_state(params, x0, xd0)  # refuses an x0 the modes cannot represent
+            # refuses an x0 the modes cannot represent
+            params = adm.discretize(self.admittance_model, h, self.admittance_form, x0=x0, xd0=xd0)
             object.__setattr__(self, "admittance", params)
         object.__setattr__(self, "admittance_x0", x0)
         object.__setattr__(self, "admittance_xd0", xd0)
-        object.__setattr__(self, "initial_pose", _ro(pose))
+        object.__setattr__(self, "initial_pose", read_only(pose))
         if self.mode in ("admittance", "collection") and self.force is None:
             raise ValueError(f"{self.mode} mode needs force measurement parameters "
                              "(force.force_params: C_proc or S_proc, the calibration bias, the mounting)")
@@ -324,14 +314,14 @@ class ControllerInputs:
         c = np.array(self.leg_counts, dtype=float).reshape(-1)
         if c.shape != (6,):
             raise ValueError(f"leg_counts must have 6 entries, got shape {c.shape}")
-        object.__setattr__(self, "leg_counts", _ro(c))
+        object.__setattr__(self, "leg_counts", read_only(c))
         if self.adc_counts is not None:
             a = np.array(self.adc_counts, dtype=float).reshape(-1)
             if a.shape != (6,):
                 raise ValueError(f"adc_counts must have 6 entries, got shape {a.shape}")
-            object.__setattr__(self, "adc_counts", _ro(a))
+            object.__setattr__(self, "adc_counts", read_only(a))
         if self.q is not None:
-            object.__setattr__(self, "q", _ro(np.array(self.q, dtype=float).reshape(-1)))
+            object.__setattr__(self, "q", read_only(np.array(self.q, dtype=float).reshape(-1)))
 
 
 @dataclass(frozen=True)
@@ -351,6 +341,10 @@ class ControllerOutputs:
     safety_ok : bool
     safety_code : int
         :class:`~.safety.SafetyCode` value, 0 when OK.
+    wrench_sensor : ndarray, (6,)
+        Wrench in the sensor frame, C_proc (adc - bias) (report C.1), N and N m, about
+        the {S} origin in {S}; from the A/D counts sampled at the previous step's start
+        (every mode, calibration too). Zero without force parameters or A/D counts.
     wrench_measured : ndarray, (6,)
         Measured wrench (report C.1), N and N m, about the {P} origin in {I}; from
         the A/D counts sampled at the previous step's start. Zero when not measured.
@@ -358,8 +352,9 @@ class ControllerOutputs:
         Static wrench of plates and robot (report B.4), same frame.
     wrench_dynamic : ndarray, (6,)
         measured - static, same frame: the admittance model's input.
-    calibration_bias, calibration_std : ndarray, (6,)
-        Calibration result, counts (zero until done).
+    calibration_mean, calibration_std : ndarray, (6,)
+        Calibration result, counts (zero until done): the channel mean of the samples
+        (the bias a run with this calibration subtracts) and standard deviation.
     calibration_done : bool
         True once the calibration samples are in.
     """
@@ -370,10 +365,11 @@ class ControllerOutputs:
     command_twist_dot: np.ndarray
     safety_ok: bool
     safety_code: int
+    wrench_sensor: np.ndarray = field(default_factory=lambda: _ZERO6)
     wrench_measured: np.ndarray = field(default_factory=lambda: _ZERO6)
     wrench_static: np.ndarray = field(default_factory=lambda: _ZERO6)
     wrench_dynamic: np.ndarray = field(default_factory=lambda: _ZERO6)
-    calibration_bias: np.ndarray = field(default_factory=lambda: _ZERO6)
+    calibration_mean: np.ndarray = field(default_factory=lambda: _ZERO6)
     calibration_std: np.ndarray = field(default_factory=lambda: _ZERO6)
     calibration_done: bool = False
 
@@ -407,7 +403,7 @@ class ControllerState:
         Admittance model state at t_n (admittance mode).
     calibration : CalibrationState or None
         Samples collected so far and the result (calibration mode).
-    wrench_measured, wrench_static, wrench_dynamic : ndarray, (6,)
+    wrench_sensor, wrench_measured, wrench_static, wrench_dynamic : ndarray, (6,)
         Wrenches computed by the step that produced this state.
     """
 
@@ -424,13 +420,14 @@ class ControllerState:
     details: tuple[str, ...] = ()
     model: adm.AdmittanceState | None = None
     calibration: cal.CalibrationState | None = None
+    wrench_sensor: np.ndarray = field(default_factory=lambda: _ZERO6)
     wrench_measured: np.ndarray = field(default_factory=lambda: _ZERO6)
     wrench_static: np.ndarray = field(default_factory=lambda: _ZERO6)
     wrench_dynamic: np.ndarray = field(default_factory=lambda: _ZERO6)
 
 
 def _held(pose) -> TrajectorySample:
-    pose = _ro(pose)
+    pose = read_only(pose)
     return TrajectorySample(time_s=0.0, pose=pose, pose_rates=_ZERO6, pose_accels=_ZERO6,
                             twist=_ZERO6, twist_dot=_ZERO6)
 
@@ -438,31 +435,52 @@ def _held(pose) -> TrajectorySample:
 def _admittance_sample(params: ControllerParams, out: adm.AdmittanceOutputs) -> TrajectorySample:
     pose = np.asarray(params.geometry.home_pose, dtype=float) + out.x
     return TrajectorySample(
-        time_s=0.0, pose=_ro(pose), pose_rates=out.xd, pose_accels=out.xdd,
-        twist=_ro(frames.twist_from_pose_rates(pose, out.xd)),
-        twist_dot=_ro(frames.twist_dot_from_pose_accels(pose, out.xd, out.xdd)))
+        time_s=0.0, pose=read_only(pose), pose_rates=out.xd, pose_accels=out.xdd,
+        twist=read_only(frames.twist_from_pose_rates(pose, out.xd)),
+        twist_dot=read_only(frames.twist_dot_from_pose_accels(pose, out.xd, out.xdd)))
 
 
-def initial_state(params: ControllerParams) -> ControllerState:
-    """State at t = 0: the command at 0 and its legs, or tripped (module doc).
+def initial_state(params: ControllerParams,
+                  inputs: ControllerInputs) -> tuple[ControllerState, ControllerOutputs]:
+    """State and outputs at t = 0: the command at 0 and its legs, or tripped (module doc).
 
     Parameters
     ----------
     params : ControllerParams
+    inputs : ControllerInputs
+        Inputs at t = 0; with A/D counts (and force measurement) the wrench outputs are
+        those of the initial counts, so a run at rest starts consistent.
 
     Returns
     -------
-    ControllerState
+    state : ControllerState
         ``n = 0``.
+    outputs : ControllerOutputs
+        Valid from t = 0.
     """
+    state = _initial_command(params)
+    wrenches = {}
+    if params.force is not None and inputs.adc_counts is not None:
+        W_S = _sensor_wrench(params, inputs)
+        wrenches["wrench_sensor"] = W_S
+        if params.measures_wrench:
+            wrenches.update(_wrenches(params, state, inputs, W_S))
+    if wrenches:
+        state = replace(state, **wrenches)
+    return state, outputs(state)
+
+
+def _initial_command(params: ControllerParams) -> ControllerState:
+    """The state at t = 0 before anything is sampled."""
     geom = params.geometry
     model = None
     calib = cal.initial_state() if params.mode == "calibration" else None
     if params.mode == "trajectory":
         sample = evaluate(params.trajectory, params.initial_pose, 0, params.period_s)
     elif params.mode == "admittance":
-        model = adm.initial_state(params.admittance, params.admittance_x0, params.admittance_xd0)
-        sample = _admittance_sample(params, adm.outputs(params.admittance, model, np.zeros(6)))
+        # nothing is sampled before t_0: the initial acceleration is under zero wrench
+        model, out = adm.initial_state(params.admittance, adm.AdmittanceInputs(_ZERO6))
+        sample = _admittance_sample(params, out)
     else:
         sample = _held(params.initial_pose)
     q = pose_quantities(geom, sample.pose)
@@ -470,22 +488,22 @@ def initial_state(params: ControllerParams) -> ControllerState:
     if res.ok:
         return ControllerState(
             n=0,
-            leg_command=_ro(legs.leg_commands(geom, q.leg_lengths_m, params.round_commands)),
-            command_lengths_m=_ro(q.leg_lengths_m),
-            command_pose=_ro(sample.pose),
-            command_twist=_ro(sample.twist),
-            command_twist_dot=_ro(sample.twist_dot),
+            leg_command=read_only(legs.leg_commands(geom, q.leg_lengths_m, params.round_commands)),
+            command_lengths_m=read_only(q.leg_lengths_m),
+            command_pose=read_only(sample.pose),
+            command_twist=read_only(sample.twist),
+            command_twist_dot=read_only(sample.twist_dot),
             model=model,
             calibration=calib,
         )
     home = pose_quantities(geom, geom.home_pose)
     return ControllerState(
         n=0,
-        leg_command=_ro(legs.leg_commands(geom, home.leg_lengths_m, params.round_commands)),
-        command_lengths_m=_ro(home.leg_lengths_m),
-        command_pose=_ro(geom.home_pose),
-        command_twist=_ro(np.zeros(6)),
-        command_twist_dot=_ro(np.zeros(6)),
+        leg_command=read_only(legs.leg_commands(geom, home.leg_lengths_m, params.round_commands)),
+        command_lengths_m=read_only(home.leg_lengths_m),
+        command_pose=read_only(geom.home_pose),
+        command_twist=read_only(np.zeros(6)),
+        command_twist_dot=read_only(np.zeros(6)),
         tripped=True,
         code=res.code,
         tripped_codes=res.tripped,
@@ -508,62 +526,45 @@ def outputs(state: ControllerState) -> ControllerOutputs:
     """
     result = None if state.calibration is None else state.calibration.result
     return ControllerOutputs(
-        leg_command=_ro(state.leg_command),
-        command_pose=_ro(state.command_pose),
-        command_twist=_ro(state.command_twist),
-        command_twist_dot=_ro(state.command_twist_dot),
+        leg_command=read_only(state.leg_command),
+        command_pose=read_only(state.command_pose),
+        command_twist=read_only(state.command_twist),
+        command_twist_dot=read_only(state.command_twist_dot),
         safety_ok=not state.tripped,
         safety_code=int(state.code),
-        wrench_measured=_ro(state.wrench_measured),
-        wrench_static=_ro(state.wrench_static),
-        wrench_dynamic=_ro(state.wrench_dynamic),
-        calibration_bias=_ZERO6 if result is None else _ro(result.bias_counts),
-        calibration_std=_ZERO6 if result is None else _ro(result.std_counts),
+        wrench_sensor=read_only(state.wrench_sensor),
+        wrench_measured=read_only(state.wrench_measured),
+        wrench_static=read_only(state.wrench_static),
+        wrench_dynamic=read_only(state.wrench_dynamic),
+        calibration_mean=_ZERO6 if result is None else read_only(result.bias_counts),
+        calibration_std=_ZERO6 if result is None else read_only(result.std_counts),
         calibration_done=result is not None,
     )
-
-
-def initial_outputs(params: ControllerParams, state: ControllerState | None = None,
-                    inputs: ControllerInputs | None = None) -> ControllerOutputs:
-    """Outputs at t = 0 (FMI initialisation).
-
-    Parameters
-    ----------
-    params : ControllerParams
-    state : ControllerState, optional
-        An initial state from :func:`initial_state`; computed if None.
-    inputs : ControllerInputs, optional
-        Inputs at t = 0; with them (and force measurement) the wrench outputs are those
-        of the initial A/D counts, so a run at rest starts consistent.
-
-    Returns
-    -------
-    ControllerOutputs
-    """
-    state = initial_state(params) if state is None else state
-    out = outputs(state)
-    if inputs is not None and params.measures_wrench and inputs.adc_counts is not None:
-        measured, static, dynamic = _wrenches(params, state, inputs)
-        out = replace(out, wrench_measured=measured, wrench_static=static, wrench_dynamic=dynamic)
-    return out
 
 
 def _needs_adc(params: ControllerParams) -> bool:
     return params.measures_wrench or params.mode == "calibration"
 
 
-def _wrenches(params: ControllerParams, state: ControllerState, inputs: ControllerInputs):
-    """Measured, static and dynamic wrench from the inputs sampled at t_n, rotated
-    with the command pose in force during the step (module doc)."""
+def _sensor_wrench(params: ControllerParams, inputs: ControllerInputs) -> np.ndarray:
+    """W_S = C_proc (adc - bias) from the A/D counts sampled at t_n (report C.1)."""
+    return read_only(fm.sensor_wrench(params.force, inputs.adc_counts))
+
+
+def _wrenches(params: ControllerParams, state: ControllerState, inputs: ControllerInputs,
+              W_S: np.ndarray) -> dict:
+    """Measured, static and dynamic wrench from the inputs sampled at t_n (W_S their
+    sensor-frame wrench), rotated with the command pose in force during the step
+    (module doc)."""
     pose = state.command_pose
-    measured = fm.measure(params.force, inputs.adc_counts, pose)
+    measured = fm.wrench_P_to_I(fm.wrench_S_to_P(params.force, W_S), pose)
     static = static_wrench(params.gravity, inputs.q, pose)
-    return _ro(measured), _ro(static), _ro(measured - static)
+    return dict(wrench_measured=read_only(measured), wrench_static=read_only(static),
+                wrench_dynamic=read_only(measured - static))
 
 
-def step(
-    params: ControllerParams, state: ControllerState, inputs: ControllerInputs
-) -> tuple[ControllerState, ControllerOutputs]:
+def step(params: ControllerParams, state: ControllerState, inputs: ControllerInputs,
+         h: float) -> tuple[ControllerState, ControllerOutputs]:
     """One control period, t_n -> t_{n+1} (report figs 2.12, 2.13).
 
     Parameters
@@ -573,6 +574,9 @@ def step(
         State at t_n (not modified).
     inputs : ControllerInputs
         Inputs as they stood at t_n.
+    h : float
+        Step, s: the control period ``params.period_s`` (the trajectory's time is
+        n h from the step counter).
 
     Returns
     -------
@@ -584,20 +588,26 @@ def step(
     Raises
     ------
     ValueError
-        When an input the mode needs is missing (A/D counts, joint angles).
+        When h is not the control period, or an input the mode needs is missing (A/D
+        counts, joint angles).
     """
+    if not math.isclose(h, params.period_s, rel_tol=1e-9):
+        raise ValueError(f"controller step changed from {params.period_s} s to {h} s; "
+                         "the control period must be constant")
     geom = params.geometry
-    h = params.period_s
     n1 = state.n + 1
     if _needs_adc(params) and inputs.adc_counts is None:
         raise ValueError(f"controller mode {params.mode!r} needs the A/D counts (adc_counts)")
-    measured = _ro(legs.lengths_from_counts(geom, inputs.leg_counts))
+    measured = read_only(legs.lengths_from_counts(geom, inputs.leg_counts))
 
     common = dict(n=n1, previous_measured_lengths_m=measured)
     W_dyn = None
-    if params.measures_wrench:
-        W_meas, W_static, W_dyn = _wrenches(params, state, inputs)
-        common.update(wrench_measured=W_meas, wrench_static=W_static, wrench_dynamic=W_dyn)
+    if params.force is not None and inputs.adc_counts is not None:
+        W_S = _sensor_wrench(params, inputs)
+        common["wrench_sensor"] = W_S
+        if params.measures_wrench:
+            common.update(_wrenches(params, state, inputs, W_S))
+            W_dyn = common["wrench_dynamic"]
     if state.calibration is not None:
         common["calibration"] = cal.step(cal.CalibrationParams(params.calibration_samples),
                                          state.calibration, inputs.adc_counts, params.calibration_note)
@@ -608,9 +618,9 @@ def step(
 
     model = state.model
     if params.mode == "trajectory":
-        sample = evaluate(params.trajectory, params.initial_pose, n1, h)
+        sample = evaluate(params.trajectory, params.initial_pose, n1, params.period_s)
     elif params.mode == "admittance":
-        model, out = adm.step(params.admittance, state.model, W_dyn)
+        model, out = adm.step(params.admittance, state.model, adm.AdmittanceInputs(W_dyn), params.period_s)
         sample = _admittance_sample(params, out)
     else:
         sample = _held(params.initial_pose)
@@ -627,16 +637,16 @@ def step(
             previous_measured_lengths_m=state.previous_measured_lengths_m,
             panic=bool(inputs.panic),
         ),
-        h,
+        params.period_s,
     )
     if res.ok:
         new = replace(
             state,
-            leg_command=_ro(legs.leg_commands(geom, q.leg_lengths_m, params.round_commands)),
-            command_lengths_m=_ro(q.leg_lengths_m),
-            command_pose=_ro(sample.pose),
-            command_twist=_ro(sample.twist),
-            command_twist_dot=_ro(sample.twist_dot),
+            leg_command=read_only(legs.leg_commands(geom, q.leg_lengths_m, params.round_commands)),
+            command_lengths_m=read_only(q.leg_lengths_m),
+            command_pose=read_only(sample.pose),
+            command_twist=read_only(sample.twist),
+            command_twist_dot=read_only(sample.twist_dot),
             model=model,
             **common,
         )
@@ -644,8 +654,8 @@ def step(
         # Hold: the last safe command stays, the motion stops, the model freezes.
         new = replace(
             state,
-            command_twist=_ro(np.zeros(6)),
-            command_twist_dot=_ro(np.zeros(6)),
+            command_twist=read_only(np.zeros(6)),
+            command_twist_dot=read_only(np.zeros(6)),
             tripped=True,
             code=res.code,
             tripped_codes=res.tripped,

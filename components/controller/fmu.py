@@ -13,35 +13,20 @@ FMU's) and the mounting file.
 The control period is the FMU's communication step (the scenario's ``step``): the core is
 built for the default 1/100 s at initialization and rebuilt for the actual step at the
 first ``doStep`` (the initial outputs do not depend on the period). Trajectory time
-counts control steps from the start of the run.
+counts control steps from the start of the run. The parameters are built from the
+parameter values by :func:`.setup.controller_params`.
 """
 from __future__ import annotations
 
-import math
-
-import numpy as np
-
-from ..actuators.servo import ServoParams
-from ..environment import GRAVITY_M_S2
-from ..fmu_adapter import (POSE_LABELS, POSE_RATE_UNITS, POSE_UNITS, TWIST_DOT_UNITS, TWIST_UNITS, Var,
-                           VesAdapter, WRENCH_LABELS, WRENCH_UNITS, vector)
-from ..robot.model import load_robot
-from ..sensor import core as sensor_core
+from ..fmu_adapter import (POSE_LABELS, POSE_RATE_UNITS, POSE_UNITS, TWIST_DOT_LABELS, TWIST_DOT_UNITS,
+                           TWIST_LABELS, TWIST_UNITS, WRENCH_LABELS, WRENCH_UNITS, CoreAdapter, Var, vector)
 from ..stewart.fmu_support import DEFAULT_GEOMETRY, GEOMETRY_FILE, geometry_of
-from ..stewart.kinematics import inverse_kinematics
-from ..stewart.mounting import load_mounting
-from . import admittance, calibration, core, force, legs
-from .gravity import GravityParams
-from .safety import ACTUATOR_MARGIN_M, CHECK_ORDER, SafetyCode, derive_limits
-from .trajectory import TrajectoryParams
+from . import calibration, core, setup
+from .safety import ACTUATOR_MARGIN_M, CHECK_ORDER, SafetyCode
 
-# built-in data is read at import: inside an FMU its folder may be gone later
-_SENSOR_S_PROC = sensor_core.s_proc(sensor_core.load_sensor_params())
-_MOUNTING = load_mounting()
 MAX_JOINTS = 7
 
-_HOME_COUNTS = legs.leg_commands(DEFAULT_GEOMETRY, inverse_kinematics(DEFAULT_GEOMETRY, DEFAULT_GEOMETRY.home_pose))
-_DEFAULT_SERVO = ServoParams.from_geometry(DEFAULT_GEOMETRY)
+_HOME_COUNTS = setup.home_leg_counts(DEFAULT_GEOMETRY)
 #: The limits in use, published as calculated parameters: (variable, SafetyLimits field, what, unit).
 _EFFECTIVE_LIMITS = (
     ("leg_speed_limit", "leg_speed_limit_m_s", "Velocity check limit", "m/s"),
@@ -52,7 +37,7 @@ _EFFECTIVE_LIMITS = (
 _CODES = ", ".join(f"{int(c)} {c.name.lower()}" for c in SafetyCode)
 
 
-class Controller(VesAdapter):
+class Controller(CoreAdapter):
     MODEL_NAME = "controller"
     DESCRIPTION = ("VES control software (report 2.3, appendix C): trajectory generation "
                    "C.8-C.10, inverse kinematics C.11-C.12, safety checks, leg communication C.13")
@@ -105,7 +90,7 @@ class Controller(VesAdapter):
         Var("leg.kp", "real", "parameter",
             "Kp of the leg PD loops this controller commands (report 2.4); the position-error limit "
             "derives from it, so it must equal the actuators' kp (bind both to one shared parameter)",
-            "1", _DEFAULT_SERVO.kp),
+            "1", setup.DEFAULT_LEG_KP),
         Var("safety.leg_speed_limit", "real", "parameter",
             "Velocity check: largest commanded leg rate; 0: derived (the retraction saturation speed)",
             "m/s", 0.0),
@@ -135,11 +120,11 @@ class Controller(VesAdapter):
         *vector("command.pose", 6, "real", "output",
                 "Commanded platform pose {P} in {I}", POSE_UNITS, labels=POSE_LABELS, init_depends_on_inputs=False),
         *vector("command.velocity", 6, "real", "output",
-                "Commanded platform velocity (v, omega) in {I}", TWIST_UNITS, labels=["vx", "vy", "vz", "wx", "wy", "wz"],
+                "Commanded platform velocity (v, omega) in {I}", TWIST_UNITS, labels=TWIST_LABELS,
                 init_depends_on_inputs=False),
         *vector("command.acceleration", 6, "real", "output",
                 "Commanded platform acceleration (a, omega_dot) in {I}", TWIST_DOT_UNITS,
-                labels=["ax", "ay", "az", "dwx", "dwy", "dwz"], init_depends_on_inputs=False),
+                labels=TWIST_DOT_LABELS, init_depends_on_inputs=False),
         Var("safety.ok", "boolean", "output", "False once any safety check has tripped (latched)",
             init_depends_on_inputs=False),
         *vector("wrench.sensor", 6, "real", "output",
@@ -164,88 +149,58 @@ class Controller(VesAdapter):
             + ", ".join(c.name.lower() for c in CHECK_ORDER), init_depends_on_inputs=False),
     ]
 
-    def initialize(self) -> None:
-        self._params = self._build_params(period_s=0.01)
-        limits = self._params.safety
-        for name, field, _, _ in _EFFECTIVE_LIMITS:
-            self.put(f"safety.effective.{name}", getattr(limits, field))
-        self._state = core.initial_state(self._params)
-        self._written = False
-        self._publish(core.initial_outputs(self._params, self._state, self._inputs()))
-        self.put("wrench.sensor", force.sensor_wrench(self._params.force, self.vec("adc", 6)))
+    CORE = core
+    INPUTS = core.ControllerInputs
+    PERIOD_DEPENDENT = True
+    OUTPUT_MAP = {
+        "leg_command": "leg.command", "command_pose": "command.pose", "command_twist": "command.velocity",
+        "command_twist_dot": "command.acceleration", "safety_ok": "safety.ok", "safety_code": "safety.code",
+        "wrench_sensor": "wrench.sensor", "wrench_measured": "wrench.measured",
+        "wrench_static": "wrench.static", "wrench_dynamic": "wrench.dynamic",
+        "calibration_mean": "calibration.mean", "calibration_std": "calibration.std",
+        "calibration_done": "calibration.done",
+    }
 
-    def _build_params(self, period_s: float) -> core.ControllerParams:
-        geometry = geometry_of(self)
-        trajectory = TrajectoryParams(
+    def parameters(self, period_s: float) -> core.ControllerParams:
+        given = lambda name: self.scalar(name) or None  # noqa: E731 (0: derive)
+        return setup.controller_params(
+            geometry=geometry_of(self), period_s=period_s, mode=self.string("mode"),
+            round_commands=self.boolean("round_commands"), initial_offset=self.vec("initial.offset", 6),
+            admittance_file=self.string("admittance.file"), admittance_form=self.string("admittance.form"),
+            admittance_initial_velocity=self.vec("admittance.initial_velocity", 6),
+            sensor_file=self.string("sensor.file"), calibration_file=self.string("calibration.file"),
+            calibration_bias=self.vec("calibration.bias", 6),
+            calibration_samples=self.integer("calibration.samples"), robot=self.string("robot"),
+            gravity=self.boolean("gravity"), mounting_file=self.string("mounting.file"),
             ramp_displacement=self.vec("trajectory.ramp.displacement", 6),
             ramp_start_s=self.scalar("trajectory.ramp.start"),
             ramp_duration_s=self.scalar("trajectory.ramp.duration"),
             sine_amplitude=self.vec("trajectory.sine.amplitude", 6),
-            sine_frequency_hz=self.vec("trajectory.sine.frequency", 6))
-        given = lambda name: self.scalar(name) or None  # noqa: E731 (0: derive)
-        safety = derive_limits(
-            ServoParams.from_geometry(geometry, kp=self.scalar("leg.kp")),
-            leg_speed_limit_m_s=given("safety.leg_speed_limit"),
+            sine_frequency_hz=self.vec("trajectory.sine.frequency", 6),
+            leg_kp=self.scalar("leg.kp"), leg_speed_limit_m_s=given("safety.leg_speed_limit"),
             position_error_limit_m=given("safety.position_error_limit"),
             piston_area_m2=given("safety.piston_area"), rated_flow_m3_s=given("safety.rated_flow"),
             actuator_margin_m=self.scalar("safety.actuator_margin"))
-        mounting_file = self.string("mounting.file")
-        mounting = load_mounting(mounting_file) if mounting_file else _MOUNTING
-        sensor_file = self.string("sensor.file")
-        s_proc = (sensor_core.s_proc(sensor_core.load_sensor_params(sensor_file)) if sensor_file
-                  else _SENSOR_S_PROC)
-        calibration_file = self.string("calibration.file")
-        bias = (calibration.load_calibration(calibration_file).bias_counts if calibration_file
-                else self.vec("calibration.bias", 6))
-        robot = self.string("robot")
-        robot_model = load_robot(robot) if robot else None
-        gravity = GravityParams(robot=robot_model, mounting=mounting,
-                                gravity_I=[0.0, 0.0, -GRAVITY_M_S2 if self.boolean("gravity") else 0.0])
-        model_file = self.string("admittance.file")
-        return core.ControllerParams(
-            geometry=geometry, period_s=period_s, trajectory=trajectory, safety=safety,
-            round_commands=self.boolean("round_commands"), mode=self.string("mode"),
-            initial_pose=np.asarray(geometry.home_pose) + self.vec("initial.offset", 6),
-            admittance_model=admittance.load_admittance_model(model_file) if model_file else admittance.DEFAULT_MODEL,
-            admittance_xd0=self.vec("admittance.initial_velocity", 6),
-            admittance_form=self.string("admittance.form"),
-            force=force.force_params(mounting=mounting, bias_counts=bias, S_proc=s_proc),
-            gravity=gravity, calibration_samples=self.integer("calibration.samples"))
 
-    def advance(self, t: float, h: float) -> None:
-        if not math.isclose(h, self._params.period_s, rel_tol=1e-9):
-            if self._state.n > 0:
-                raise ValueError(f"controller step changed from {self._params.period_s} s to {h} s; "
-                                 "the control period must be constant")
-            self._params = self._build_params(period_s=h)
-            self._state = core.initial_state(self._params)
-        adc = self.vec("adc", 6)
-        self._state, out = core.step(self._params, self._state, self._inputs())
-        self._publish(out)
-        self.put("wrench.sensor", force.sensor_wrench(self._params.force, adc))
-        if out.calibration_done and not self._written and self.string("calibration.output"):
-            calibration.write_calibration(self.string("calibration.output"), calibration.Calibration(
-                bias_counts=out.calibration_bias, std_counts=out.calibration_std,
-                samples=self._params.calibration_samples,
-                note=f"calibration run of instance {self.instance_name!r}, unloaded sensor"))
-            self._written = True
-
-    def _inputs(self) -> core.ControllerInputs:
-        n_joints = self._params.gravity.n_joints
+    def inputs(self, t: float) -> core.ControllerInputs:
+        n_joints = self.params.gravity.n_joints
         return core.ControllerInputs(
             leg_counts=self.vec("leg.counts", 6), panic=self.boolean("panic"), adc_counts=self.vec("adc", 6),
             q=self.vec("robot.q", MAX_JOINTS)[:n_joints] if n_joints else None)
 
-    def _publish(self, out: core.ControllerOutputs) -> None:
-        self.put("leg.command", out.leg_command)
-        self.put("command.pose", out.command_pose)
-        self.put("command.velocity", out.command_twist)
-        self.put("command.acceleration", out.command_twist_dot)
-        self.put("safety.ok", out.safety_ok)
-        self.put("safety.code", out.safety_code)
-        self.put("wrench.measured", out.wrench_measured)
-        self.put("wrench.static", out.wrench_static)
-        self.put("wrench.dynamic", out.wrench_dynamic)
-        self.put("calibration.mean", out.calibration_bias)
-        self.put("calibration.std", out.calibration_std)
-        self.put("calibration.done", out.calibration_done)
+    def initialize(self) -> None:
+        self._written = False
+        super().initialize()
+        for name, field, _, _ in _EFFECTIVE_LIMITS:
+            self.put(f"safety.effective.{name}", getattr(self.params.safety, field))
+
+    def advance(self, t: float, h: float) -> None:
+        super().advance(t, h)
+        out = self.last_outputs
+        if out.calibration_done and not self._written and self.string("calibration.output"):
+            # the mean of the unloaded samples is the bias later runs subtract (report 2.3)
+            calibration.write_calibration(self.string("calibration.output"), calibration.Calibration(
+                bias_counts=out.calibration_mean, std_counts=out.calibration_std,
+                samples=self.params.calibration_samples,
+                note=f"calibration run of instance {self.instance_name!r}, unloaded sensor"))
+            self._written = True

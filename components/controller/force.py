@@ -13,6 +13,10 @@ and rotated to the inertial frame (report C, Force Measurement):
     F_P = R_PS F_S,    M_P = R_PS M_S + o_S x F_P      (o_S: {S} origin in {P})
     F_I = R F_P,       M_I = R M_P                     (R = R_IP of the platform pose)
 
+i.e. a change of axes R_PS, a change of moment point from the {S} origin to the {P}
+origin, and a change of axes R (:func:`~..frames.rotate_wrench`,
+:func:`~..frames.shift_wrench`).
+
 Frame convention of ``wrench.measured`` and ``wrench.dynamic`` (and of
 :mod:`.gravity`): **forces and moments about the {P} origin, components in {I}**.
 The wrench is the one the robot and the plates exert on the sensor's top plate
@@ -41,18 +45,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import frames
+from ..arrays import read_only
 
 __all__ = ["ForceParams", "force_params", "sensor_wrench", "wrench_S_to_P", "wrench_P_to_I", "measure"]
 
 #: Largest accepted condition number of S_proc / C_proc: beyond it the inverse keeps
 #: fewer than 4 significant digits at double precision (a malformed matrix, not a sensor).
 _MAX_COND = 1e12
-
-
-def _ro(a) -> np.ndarray:
-    arr = np.array(a, dtype=float)
-    arr.setflags(write=False)
-    return arr
 
 
 @dataclass(frozen=True)
@@ -86,7 +85,7 @@ class ForceParams:
             a = np.array(getattr(self, name), dtype=float)
             if a.shape != shape or not np.all(np.isfinite(a)):
                 raise ValueError(f"ForceParams.{name} must be {shape} finite numbers, got shape {a.shape}")
-            object.__setattr__(self, name, _ro(a))
+            object.__setattr__(self, name, read_only(a))
         R = self.R_PS
         if not np.allclose(R.T @ R, np.eye(3), atol=1e-12) or np.linalg.det(R) < 0:
             raise ValueError("ForceParams.R_PS must be a rotation matrix")
@@ -167,10 +166,7 @@ def wrench_S_to_P(params: ForceParams, W_S) -> np.ndarray:
     -------
     W_P : ndarray, (6,)
     """
-    W_S = np.asarray(W_S, dtype=float)
-    F = params.R_PS @ W_S[:3]
-    M = params.R_PS @ W_S[3:] + np.cross(params.sensor_origin_P, F)
-    return np.concatenate([F, M])
+    return frames.shift_wrench(frames.rotate_wrench(params.R_PS, W_S), params.sensor_origin_P)
 
 
 def wrench_P_to_I(W_P, pose) -> np.ndarray:
@@ -186,9 +182,7 @@ def wrench_P_to_I(W_P, pose) -> np.ndarray:
     -------
     W_I : ndarray, (6,)
     """
-    W_P = np.asarray(W_P, dtype=float)
-    R = frames.rotation_xyz(np.asarray(pose, dtype=float)[3:6])
-    return np.concatenate([R @ W_P[:3], R @ W_P[3:]])
+    return frames.rotate_wrench(frames.rotation_xyz(np.asarray(pose, dtype=float)[3:6]), W_P)
 
 
 def measure(params: ForceParams, counts, pose) -> np.ndarray:

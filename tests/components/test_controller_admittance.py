@@ -1,7 +1,9 @@
-"""Admittance model (report C.2-C.7) and its exact ZOH discretisation (appendix D).
+"""Admittance model (report C.2-C.7) and its exact ZOH discretisation (appendix D): the
+physical and modal forms, the data file, the initial condition and the calling convention.
 
 References are independent of scipy.linalg.expm: closed-form free and step responses of
-a damped oscillator written out here for zeta < 1, = 1, > 1 (and zeta = 0), and
+a damped oscillator for zeta < 1, = 1, > 1 (and zeta = 0; written out in
+test_modal_discrete.py, which tests the modal mathematics itself), and
 scipy.integrate.solve_ivp for a coupled model.
 
 Tolerances. The discretisation is exact, so the only differences are rounding: expm
@@ -23,6 +25,8 @@ from scipy.integrate import solve_ivp
 
 from components.controller import admittance as adm
 from components.datafile import DataFileError
+# closed forms, damping cases and initial conditions shared with the modal tests
+from test_modal_discrete import AXES, C_D, K_D, M_D, V0, X0, _zeta, step_response
 
 ROOT = Path(__file__).resolve().parents[2]
 TABLE_4_1 = ROOT / "components" / "controller" / "table_4_1.toml"
@@ -31,79 +35,13 @@ N_STEPS = 500     # 5 s: several periods of every mode below
 TOL = 1e-9        # see module docstring
 
 
-# --- closed forms (independent of expm) -------------------------------------------
-
-def free_response(x0, v0, w, z, t):
-    """x(t), v(t) of x'' + 2 z w x' + w^2 x = 0, x(0) = x0, x'(0) = v0."""
-    t = np.asarray(t, dtype=float)
-    if w == 0.0:
-        raise ValueError("no closed form needed here for w = 0")
-    if z < 1.0:
-        wd = w * math.sqrt(1.0 - z * z)
-        e = np.exp(-z * w * t)
-        A, B = x0, (v0 + z * w * x0) / wd
-        x = e * (A * np.cos(wd * t) + B * np.sin(wd * t))
-        v = e * (v0 * np.cos(wd * t) - (A * wd + z * w * B) * np.sin(wd * t))
-    elif z == 1.0:
-        e = np.exp(-w * t)
-        c = v0 + w * x0
-        x = e * (x0 + c * t)
-        v = e * (v0 - w * c * t)
-    else:
-        s = math.sqrt(z * z - 1.0)
-        r1, r2 = -w * (z - s), -w * (z + s)
-        A = (v0 - r2 * x0) / (r1 - r2)
-        B = x0 - A
-        x = A * np.exp(r1 * t) + B * np.exp(r2 * t)
-        v = A * r1 * np.exp(r1 * t) + B * r2 * np.exp(r2 * t)
-    return x, v
-
-
-def step_response(x0, v0, m, c, k, F, t):
-    """x, v, a of m x'' + c x' + k x = F (constant) from x0, v0."""
-    w = math.sqrt(k / m)
-    z = c / (2.0 * math.sqrt(k * m))
-    xs = F / k
-    u, v = free_response(x0 - xs, v0, w, z, t)
-    x = xs + u
-    a = (F - c * v - k * x) / m
-    return x, v, a
-
-
-# One axis per damping case: (m, c, k), zeta in the comment. c = 2 sqrt(k m) exactly
-# for the critical axes (sqrt(36) = 6, sqrt(400) = 20 are exact in binary).
-AXES = [
-    (500.0, 500.0, 1500.0),    # zeta 0.289 (report table 4.1, x)
-    (4.0, 12.0, 9.0),          # zeta 1 exactly (critical)
-    (250.0, 2500.0, 1000.0),   # zeta 2.5 (over-damped)
-    (2.0, 0.0, 50.0),          # zeta 0 (undamped)
-    (10.0, 40.0, 40.0),        # zeta 1 exactly (critical), second case
-    (3.0, 60.0, 12.0),         # zeta 5 (heavily over-damped)
-]
-M_D = np.array([a[0] for a in AXES])
-C_D = np.array([a[1] for a in AXES])
-K_D = np.array([a[2] for a in AXES])
-X0 = np.array([0.1, -0.05, 0.08, 0.02, -0.1, 0.03])
-V0 = np.array([0.0, 0.2, -0.1, 0.05, 0.1, -0.3])
-
-
-def _zeta(i):
-    m, c, k = AXES[i]
-    return c / (2.0 * math.sqrt(k * m))
-
-
-def test_damping_cases_cover_under_critical_and_over():
-    z = [_zeta(i) for i in range(6)]
-    assert z[1] == 1.0 and z[4] == 1.0
-    assert z[0] < 1 and z[3] == 0.0 and z[2] > 1 and z[5] > 1
-
-
 def _run(params, x0, xd0, wrench, n=N_STEPS):
-    """Outputs at t_1..t_n; wrench(k) is the wrench held over [t_k, t_{k+1})."""
-    st = adm.initial_state(params, x0, xd0)
+    """Outputs at t_1..t_n from (x0, xd0); wrench(k) is the wrench held over [t_k, t_{k+1})."""
+    params = adm.discretize(params.model, params.period_s, params.form, x0=x0, xd0=xd0)
+    st, _ = adm.initial_state(params, adm.AdmittanceInputs(np.zeros(6)))
     xs, vs, accs = [], [], []
     for k in range(n):
-        st, out = adm.step(params, st, wrench(k))
+        st, out = adm.step(params, st, adm.AdmittanceInputs(wrench(k)), params.period_s)
         xs.append(out.x), vs.append(out.xd), accs.append(out.xdd)
     return np.array(xs), np.array(vs), np.array(accs)
 
@@ -251,57 +189,58 @@ def test_zero_stiffness_and_zero_frequency_modes_are_exact():
     np.testing.assert_allclose(a, np.broadcast_to(F / m, a.shape), rtol=0, atol=TOL)
 
 
-# --- the report's closed forms (appendix D) --------------------------------------------
-
-def test_report_d7_closed_form_matches_expm_for_zeta_below_one():
-    # Report D.6-D.7 for one mode; valid for 0 <= zeta < 1 only.
-    w, z, T = 2.3, 0.3, 0.01
-    rz = math.sqrt(1 - z * z)
-    e = math.exp(-z * w * T)
-    s = math.sin(w * T * rz)
-    phi1 = -1 / rz * e * math.sin(w * T * rz - math.acos(z))
-    phi2 = 2 * z / rz * e * s
-    phi3 = 1 / (w * rz) * e * s
-    phi4 = -w / rz * e * s
-    phi_report = np.array([[phi1 + phi2, phi3], [phi4, phi1]])
-    p = adm.discretize(adm.modal_model([w], [z], np.eye(6)[:, :1]), T)
-    np.testing.assert_allclose(p.phi, phi_report, rtol=0, atol=1e-14)
-    # Gamma = -A^-1 (I - e^{AT}) B (report D.4 with T for the printed tau), with
-    # A^-1 = [[-2 zeta / w, -1 / w^2], [1, 0]]; B = (0, 1) for a unit modal force.
-    A_inv = np.array([[-2 * z / w, -1 / w ** 2], [1.0, 0.0]])
-    A = np.array([[0.0, 1.0], [-w * w, -2 * z * w]])
-    np.testing.assert_allclose(A @ A_inv, np.eye(2), atol=1e-15)
-    gamma = -A_inv @ (np.eye(2) - phi_report) @ np.array([0.0, 1.0])
-    np.testing.assert_allclose(p.Gamma[:, 0], gamma, rtol=1e-9, atol=1e-15)
-    # The printed D.8 (-1/omega in element (1,2)) is not the inverse unless omega = 1.
-    A_inv_printed = np.array([[-2 * z / w, -1 / w], [1.0, 0.0]])
-    assert not np.allclose(A @ A_inv_printed, np.eye(2), atol=1e-3)
-
-
 # --- initial states -------------------------------------------------------------------
 
 def test_initial_state_round_trips_and_truncated_modes_refuse_unreachable_x0():
-    p = adm.discretize(adm.load_admittance_model(TABLE_4_1), H)
-    st = adm.initial_state(p, X0, V0)
-    o = adm.outputs(p, st, np.zeros(6))
+    rest = adm.AdmittanceInputs(np.zeros(6))
+    p = adm.discretize(adm.load_admittance_model(TABLE_4_1), H, x0=X0, xd0=V0)
+    st, o = adm.initial_state(p, rest)
     np.testing.assert_allclose(o.x, X0, atol=1e-15)
     np.testing.assert_allclose(o.xd, V0, atol=1e-15)
+    np.testing.assert_array_equal(adm.outputs(p, st, np.zeros(6)).xdd, o.xdd)
+    # the initial acceleration is the one under the initial wrench
+    W = np.array([10.0, 0.0, -20.0, 0.0, 3.0, 0.0])
+    np.testing.assert_allclose(adm.initial_state(p, adm.AdmittanceInputs(W))[1].xdd - o.xdd,
+                               W / np.diag(p.model.M), rtol=1e-12)
     # two modes in z and alpha only: an x displacement is not representable
     Phi = np.zeros((6, 2))
     Phi[2, 0] = 0.04
     Phi[3, 1] = 0.06
-    p2 = adm.discretize(adm.modal_model([2.0, 3.0], [0.1, 0.2], Phi), H)
-    st = adm.initial_state(p2, [0, 0, 0.1, -0.2, 0, 0])
-    np.testing.assert_allclose(adm.outputs(p2, st, np.zeros(6)).x, [0, 0, 0.1, -0.2, 0, 0], atol=1e-15)
+    two = adm.modal_model([2.0, 3.0], [0.1, 0.2], Phi)
+    p2 = adm.discretize(two, H, x0=[0, 0, 0.1, -0.2, 0, 0])
+    np.testing.assert_allclose(adm.initial_state(p2, rest)[1].x, [0, 0, 0.1, -0.2, 0, 0], atol=1e-15)
     with pytest.raises(ValueError, match="not spanned"):
-        adm.initial_state(p2, [0.1, 0, 0, 0, 0, 0])
+        adm.discretize(two, H, x0=[0.1, 0, 0, 0, 0, 0])
     # more modes than coordinates: the modal state is not determined by x0
-    p3 = adm.discretize(adm.modal_model(np.arange(1.0, 9.0), np.full(8, 0.05),
-                                        np.random.default_rng(1).normal(size=(6, 8))), H)
+    eight = adm.modal_model(np.arange(1.0, 9.0), np.full(8, 0.05), np.random.default_rng(1).normal(size=(6, 8)))
+    p3 = adm.discretize(eight, H)
     assert p3.n_states == 16
-    adm.initial_state(p3)  # at rest is fine
+    adm.initial_state(p3, rest)  # at rest is fine
     with pytest.raises(ValueError, match="does not determine"):
-        adm.initial_state(p3, X0)
+        adm.discretize(eight, H, x0=X0)
+
+
+def test_a_step_of_another_length_than_the_period_is_refused():
+    p = adm.discretize(adm.DEFAULT_MODEL, H)
+    st, _ = adm.initial_state(p, adm.AdmittanceInputs(np.zeros(6)))
+    with pytest.raises(ValueError, match="must be constant"):
+        adm.step(p, st, adm.AdmittanceInputs(np.zeros(6)), 2 * H)
+
+
+K_D_T41 = np.array([1500.0, 2500, 4000, 1500, 1000, 2000])   # report table 4.1
+M_D_T41 = np.array([500.0, 500, 500, 250, 250, 250])
+
+
+def test_modes_of_an_admittance_model():
+    # modal data as given; physical data through their mass-normalised eigenvectors
+    m = adm.modal_model([1.5, 4.0], [0.02, 1.5], np.eye(6)[:, :2] * 0.1)
+    np.testing.assert_array_equal(m.modes.omega, [1.5, 4.0])
+    modes = adm.load_admittance_model(TABLE_4_1).modes
+    np.testing.assert_allclose(np.sort(modes.omega), np.sort(np.sqrt(K_D_T41 / M_D_T41)), rtol=1e-12)
+    with pytest.raises(ValueError, match="not modal"):
+        C = np.eye(6) * 300.0
+        C[0, 1] = C[1, 0] = 100.0
+        adm.physical_model(np.full(6, 500.0), C, np.arange(1.0, 7.0) * 1000.0).modes
 
 
 # --- validation -------------------------------------------------------------------------

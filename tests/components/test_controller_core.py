@@ -11,7 +11,6 @@ from components.controller import legs
 from components.controller.core import (
     ControllerInputs,
     ControllerParams,
-    initial_outputs,
     initial_state,
     step,
 )
@@ -21,6 +20,8 @@ from components.stewart.geometry import load_geometry
 from components.stewart.kinematics import inverse_kinematics
 
 GEOM = load_geometry()
+#: Inputs at t = 0: the legs at home, nothing else sampled.
+REST = ControllerInputs(leg_counts=legs.leg_commands(GEOM, inverse_kinematics(GEOM, GEOM.home_pose)))
 
 
 def _axis(i, value):
@@ -38,12 +39,12 @@ ALPHA_SINE = TrajectoryParams(
 def _run(params, n_steps, measured=None, panic=None):
     """Run n_steps; measured(k, state) gives the counts sampled at t_k (default:
     the command active during the step, i.e. perfect legs one period behind)."""
-    state = initial_state(params)
-    outs = [initial_outputs(params, state)]
+    state, out0 = initial_state(params, REST)
+    outs = [out0]
     for k in range(n_steps):
         counts = state.leg_command if measured is None else measured(k, state)
         p = False if panic is None else panic(k)
-        state, out = step(params, state, ControllerInputs(leg_counts=counts, panic=p))
+        state, out = step(params, state, ControllerInputs(leg_counts=counts, panic=p), params.period_s)
         outs.append(out)
     return state, outs
 
@@ -127,7 +128,7 @@ def test_report_sines_stay_ok_and_follow_the_timing(traj):
 
 def test_initial_outputs_are_the_trajectory_at_zero():
     p = ControllerParams(trajectory=Z_SINE)
-    o = initial_outputs(p)
+    _, o = initial_state(p, REST)
     s = evaluate(Z_SINE, p.initial_pose, 0, p.period_s)
     np.testing.assert_array_equal(o.command_pose, GEOM.home_pose)
     np.testing.assert_array_equal(o.command_twist, s.twist)
@@ -138,7 +139,7 @@ def test_initial_outputs_are_the_trajectory_at_zero():
 
 def test_initial_pose_outside_workspace_starts_tripped_at_home():
     p = ControllerParams(initial_pose=GEOM.home_pose + _axis(0, 0.4))
-    o = initial_outputs(p)
+    _, o = initial_state(p, REST)
     assert not o.safety_ok and o.safety_code == SafetyCode.MOTION_LIMITS
     np.testing.assert_array_equal(o.command_pose, GEOM.home_pose)
     np.testing.assert_array_equal(o.command_twist, np.zeros(6))
@@ -232,8 +233,17 @@ def test_unrounded_commands_are_fractional_counts():
 
 def test_step_does_not_modify_its_inputs():
     p = ControllerParams(trajectory=Z_SINE)
-    s0 = initial_state(p)
+    s0, _ = initial_state(p, REST)
     cmd = s0.leg_command.copy()
-    s1, _ = step(p, s0, ControllerInputs(leg_counts=s0.leg_command))
+    s1, _ = step(p, s0, ControllerInputs(leg_counts=s0.leg_command), p.period_s)
     assert s0.n == 0 and s1.n == 1
     np.testing.assert_array_equal(s0.leg_command, cmd)
+
+
+def test_a_step_of_another_length_than_the_control_period_is_refused():
+    # the trajectory's time is n h: a different h would silently run it at another speed
+    p = ControllerParams(trajectory=Z_SINE)
+    s0, _ = initial_state(p, REST)
+    step(p, s0, REST, p.period_s * (1 + 1e-12))     # rounding of the caller's step is fine
+    with pytest.raises(ValueError, match="control period must be constant"):
+        step(p, s0, REST, 2 * p.period_s)

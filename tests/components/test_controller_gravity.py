@@ -150,14 +150,13 @@ def test_static_load_measured_through_the_sensor_is_fully_compensated():
     p = gc.GravityParams(robot=robot, mounting=MOUNT)
     q = np.array([0.3, -1.2, 1.0, 0.2, -0.4, 0.1])
     W_I = gc.static_wrench(p, q, TILTED)
-    R = _R(TILTED)
-    F_P, M_P = R.T @ W_I[:3], R.T @ W_I[3:]
-    F_S = MOUNT.R_PS.T @ F_P
-    M_S = MOUNT.R_PS.T @ (M_P - np.cross(MOUNT.sensor_origin_P, F_P))
+    # the {P}-origin wrench in {I} back to the {S} origin in {S}
+    W_P = frames.rotate_wrench(_R(TILTED).T, W_I)
+    W_S = frames.rotate_wrench(MOUNT.R_PS.T, frames.shift_wrench(W_P, -MOUNT.sensor_origin_P))
     S = np.diag([11.0, 11.0, 5.6, 21.0, 21.0, 43.0]) + 0.2
     bias = np.array([3.0, -2.0, 10.0, 1.0, 0.0, -4.0])
     fp = fm.force_params(mounting=MOUNT, bias_counts=bias, S_proc=S)
-    measured = fm.measure(fp, bias + S @ np.concatenate([F_S, M_S]), TILTED)
+    measured = fm.measure(fp, bias + S @ W_S, TILTED)
     np.testing.assert_allclose(measured - W_I, np.zeros(6), atol=1e-9 * np.max(np.abs(W_I)))
 
 

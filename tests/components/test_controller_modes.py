@@ -3,8 +3,9 @@ collection, and the force measurement in trajectory mode.
 
 The sensor is emulated here by hand: the A/D counts a wrench W (about the {P} origin,
 in {I}) produces at a platform pose are bias + S_proc W_S, with W_S obtained by
-undoing the {I} rotation, the moment transfer and R_PS in the test (independently of
-components.controller.force). The platform pose used is the controller's command in
+undoing the {I} rotation, the moment transfer and R_PS with components.frames' wrench
+transforms (tested against analytic answers in test_frames.py), not through
+components.controller.force. The platform pose used is the controller's command in
 force during the step, which is what the controller assumes (core module doc); the legs
 follow their command perfectly one period behind.
 
@@ -31,7 +32,6 @@ from components.controller.core import (
     MODES,
     ControllerInputs,
     ControllerParams,
-    initial_outputs,
     initial_state,
     step,
 )
@@ -43,12 +43,14 @@ from components.stewart.geometry import load_geometry
 from components.stewart.kinematics import inverse_kinematics
 from components.stewart.mounting import load_mounting
 
-from test_controller_admittance import step_response
+from test_modal_discrete import step_response
 
 ROOT = Path(__file__).resolve().parents[2]
 TABLE_4_1 = ROOT / "components" / "controller" / "table_4_1.toml"
 GEOM = load_geometry()
 HOME = np.asarray(GEOM.home_pose)
+#: Inputs at t = 0 without A/D counts: the legs at home, the wrench outputs stay zero.
+REST = ControllerInputs(leg_counts=legs.leg_commands(GEOM, inverse_kinematics(GEOM, GEOM.home_pose)))
 MOUNT = load_mounting()
 MODEL = adm.load_admittance_model(TABLE_4_1)
 MD, CD, KD = np.diag(MODEL.M), np.diag(MODEL.C), np.diag(MODEL.K)
@@ -67,23 +69,21 @@ def _R(pose):
 
 def counts_for(W_I, pose, bias=BIAS):
     """A/D counts of an ideal sensor loaded by W_I (about the {P} origin, in {I})."""
-    R = _R(pose)
-    F_P, M_P = R.T @ W_I[:3], R.T @ W_I[3:]
-    F_S = MOUNT.R_PS.T @ F_P
-    M_S = MOUNT.R_PS.T @ (M_P - np.cross(MOUNT.sensor_origin_P, F_P))
-    return bias + S_PROC @ np.concatenate([F_S, M_S])
+    W_P = frames.rotate_wrench(_R(pose).T, W_I)                      # {I} -> {P} axes
+    W_S = frames.rotate_wrench(MOUNT.R_PS.T, frames.shift_wrench(W_P, -MOUNT.sensor_origin_P))
+    return bias + S_PROC @ W_S
 
 
 def run(params, n, dynamic, q=Q_PUMA, bias=BIAS):
     """dynamic(k) -> dynamic wrench the robot adds at step k (on top of its static one)."""
-    state = initial_state(params)
-    outs = [initial_outputs(params, state)]
+    state, out0 = initial_state(params, REST)
+    outs = [out0]
     states = [state]
     for k in range(n):
         pose = state.command_pose
         W = gc.static_wrench(params.gravity, q, pose) + dynamic(k)
         inp = ControllerInputs(leg_counts=state.leg_command, adc_counts=counts_for(W, pose, bias), q=q)
-        state, out = step(params, state, inp)
+        state, out = step(params, state, inp, params.period_s)
         outs.append(out)
         states.append(state)
     return states, outs
@@ -143,7 +143,7 @@ def test_unforced_oscillation_from_an_initial_displacement():
     x0 = np.array([0.1, -0.05, 0.08, math.radians(5), math.radians(-4), math.radians(6)])
     xd0 = np.array([0.0, 0.05, 0.0, 0.0, 0.02, 0.0])
     p = admittance_params(admittance_x0=x0, admittance_xd0=xd0, gravity=gc.GravityParams(mounting=MOUNT))
-    o0 = initial_outputs(p)
+    _, o0 = initial_state(p, REST)
     np.testing.assert_allclose(o0.command_pose, HOME + x0, atol=1e-15)
     np.testing.assert_allclose(frames.pose_rates_from_twist(o0.command_pose, o0.command_twist), xd0, atol=1e-15)
     _, outs = run(p, 300, lambda k: np.zeros(6), q=None)
@@ -165,15 +165,16 @@ def test_calibration_then_collection_then_admittance():
     noise = rng.normal(scale=[2.0, 2.0, 6.0, 1.0, 1.0, 1.0], size=(120, 6))
     # 1. calibration, sensor unloaded: held at home for 100 samples, then the result
     pc = ControllerParams(mode="calibration", calibration_note="unloaded, test")
-    state = initial_state(pc)
-    outs = [initial_outputs(pc, state)]
+    state, out0 = initial_state(pc, REST)
+    outs = [out0]
     for k in range(120):
-        state, o = step(pc, state, ControllerInputs(leg_counts=state.leg_command, adc_counts=true_bias + noise[k]))
+        state, o = step(pc, state, ControllerInputs(leg_counts=state.leg_command, adc_counts=true_bias + noise[k]),
+                        pc.period_s)
         outs.append(o)
     assert [o.calibration_done for o in outs] == [False] * 100 + [True] * 21
     mean, std = cal.statistics(true_bias + noise[:100])
     for o in outs[100:]:
-        np.testing.assert_array_equal(o.calibration_bias, mean)
+        np.testing.assert_array_equal(o.calibration_mean, mean)
         np.testing.assert_array_equal(o.calibration_std, std)
     home_cmd = outs[0].leg_command
     assert all(np.array_equal(o.command_pose, HOME) and np.array_equal(o.leg_command, home_cmd) for o in outs)
@@ -215,8 +216,30 @@ def test_trajectory_mode_unchanged_and_optionally_measures():
         if n:
             np.testing.assert_allclose(ob.wrench_dynamic, W_DYN, atol=1e-9 * 400)
     # without force parameters the A/D counts are not needed
-    st = initial_state(plain)
-    step(plain, st, ControllerInputs(leg_counts=st.leg_command))
+    st, _ = initial_state(plain, REST)
+    step(plain, st, ControllerInputs(leg_counts=st.leg_command), plain.period_s)
+
+
+def test_wrench_sensor_is_c_proc_times_the_unbiased_counts_in_every_mode():
+    # report C.1: W_S = C_proc (V_R - bias), in {S} about its origin; the FMU publishes it
+    # (wrench.sensor), in calibration mode too, from the counts sampled at the step's start
+    W_S = np.array([3.0, -2.0, 250.0, 1.5, -4.0, 0.5])
+    inp = ControllerInputs(leg_counts=REST.leg_counts, adc_counts=BIAS + S_PROC @ W_S, q=Q_PUMA)
+    tol = 1e-12 * 250   # C_proc S_proc = I to rounding
+    for p in (admittance_params(), ControllerParams(mode="calibration", force=FORCE),
+              ControllerParams(force=FORCE, gravity=GRAV)):
+        s0, o0 = initial_state(p, inp)
+        np.testing.assert_allclose(o0.wrench_sensor, W_S, rtol=0, atol=tol, err_msg=p.mode)
+        _, o1 = step(p, s0, inp, p.period_s)
+        np.testing.assert_allclose(o1.wrench_sensor, W_S, rtol=0, atol=tol, err_msg=p.mode)
+    # the measured wrench is that wrench about the {P} origin, in {I} (at home R = I)
+    _, o = initial_state(admittance_params(), inp)
+    F_P = MOUNT.R_PS @ W_S[:3]
+    M_P = MOUNT.R_PS @ W_S[3:] + np.cross(MOUNT.sensor_origin_P, F_P)
+    np.testing.assert_allclose(o.wrench_measured, np.concatenate([F_P, M_P]), rtol=0, atol=tol)
+    # without force parameters nothing is measured
+    _, o = initial_state(ControllerParams(), inp)
+    assert not np.any(o.wrench_sensor) and not np.any(o.wrench_measured)
 
 
 def test_admittance_trip_holds_the_last_safe_pose_and_freezes_the_model():
@@ -272,12 +295,12 @@ def test_missing_parameters_and_bad_model_files_are_refused_before_the_run(tmp_p
 
 def test_missing_inputs_are_refused_at_the_step():
     p = admittance_params()
-    st = initial_state(p)
+    st, _ = initial_state(p, REST)
     with pytest.raises(ValueError, match="needs the A/D counts"):
-        step(p, st, ControllerInputs(leg_counts=st.leg_command, q=Q_PUMA))
+        step(p, st, ControllerInputs(leg_counts=st.leg_command, q=Q_PUMA), p.period_s)
     with pytest.raises(ValueError, match="6 joint angles"):
-        step(p, st, ControllerInputs(leg_counts=st.leg_command, adc_counts=BIAS))
+        step(p, st, ControllerInputs(leg_counts=st.leg_command, adc_counts=BIAS), p.period_s)
     pc = ControllerParams(mode="calibration")
-    st = initial_state(pc)
+    st, _ = initial_state(pc, REST)
     with pytest.raises(ValueError, match="needs the A/D counts"):
-        step(pc, st, ControllerInputs(leg_counts=st.leg_command))
+        step(pc, st, ControllerInputs(leg_counts=st.leg_command), pc.period_s)

@@ -33,7 +33,7 @@ def test_plates_on_a_mass_spring_damper_follow_the_linear_coupled_solution():
                         [b.mass_kg * cx, b.inertia_P - b.mass_kg * cx @ cx]])
     assert m > 20
     x0 = np.array([1e-3, -1e-3, 1e-3, 1e-3, -1e-3, 1e-3])
-    res = simulate(params, physical_model(M, C, K), HOME, 2.0, sample_times=np.linspace(0, 2, 21),
+    res = simulate(params, physical_model(M, C, K).modes, HOME, 2.0, sample_times=np.linspace(0, 2, 21),
                    x0=x0)
     Mt = M + Ms
     A = np.block([[np.zeros((6, 6)), np.eye(6)], [-np.linalg.solve(Mt, K), -np.linalg.solve(Mt, C)]])

@@ -89,11 +89,11 @@ def test_controller_fmu_equals_controller_core():
         values[f"leg.counts[{i + 1}]"] = float(home[i])
     r = _simulate("controller", 1.0, 0.01, values)
     params = core.ControllerParams(trajectory=TrajectoryParams(**traj))
-    state = core.initial_state(params)
-    out = core.outputs(state)
+    inputs = core.ControllerInputs(leg_counts=home, adc_counts=np.zeros(6))
+    state, out = core.initial_state(params, inputs)
     for k in range(len(r)):
         if k:
-            state, out = core.step(params, state, core.ControllerInputs(leg_counts=home))
+            state, out = core.step(params, state, inputs, 0.01)
         for i in range(6):
             assert r[f"leg.command[{i + 1}]"][k] == out.leg_command[i]
             assert r[f"command.pose[{i + 1}]"][k] == out.command_pose[i]

@@ -1,0 +1,135 @@
+"""Controller parameters from plain values and data files (what the FMU's parameters say).
+
+The control software reads its numbers from the files the other components read (DESIGN
+9: one source): the sensor matrix S_proc from the sensor's data file (C_proc = S_proc^-1,
+report C.1), the robot's mass data from the robot's file (gravity compensation, report
+appendix B), the plates and the sensor frame from the mounting file, the bias from a
+calibration file (report 2.3), the safety limits from the leg loops' parameters (Kp and
+the valve gains, :mod:`..actuators.servo`) and the admittance model from its file. This
+module turns those plain values and paths into :class:`.core.ControllerParams`, so the
+FMU adapter only maps variables.
+
+Built-in data files are read at import: inside an FMU the package's folder may be gone
+by the time a later instance builds its parameters (docs/CONVENTIONS.md).
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from ..actuators.servo import ServoParams
+from ..environment import GRAVITY_M_S2
+from ..robot.model import load_robot
+from ..sensor import core as sensor_core
+from ..stewart.kinematics import inverse_kinematics
+from ..stewart.mounting import load_mounting
+from . import admittance, calibration, core, force, legs
+from .gravity import GravityParams
+from .safety import ACTUATOR_MARGIN_M, derive_limits
+from .trajectory import TrajectoryParams
+
+__all__ = ["DEFAULT_LEG_KP", "DEFAULT_MOUNTING", "DEFAULT_S_PROC", "home_leg_counts", "controller_params"]
+
+#: S_proc of the built-in sensor file (components/sensor/sensor.toml), counts per N, N m.
+DEFAULT_S_PROC = sensor_core.s_proc(sensor_core.load_sensor_params())
+#: The built-in mounting file (components/stewart/mounting.toml).
+DEFAULT_MOUNTING = load_mounting()
+#: Kp of the leg loops the controller commands by default: the actuators' own default
+#: (report 4.2.1: 8500), one source.
+DEFAULT_LEG_KP = next(f.default for f in dataclasses.fields(ServoParams) if f.name == "kp")
+
+
+def home_leg_counts(geometry) -> np.ndarray:
+    """The leg commands that hold the platform at the geometry's home pose, counts (6,).
+
+    Report C.12-C.13: inverse kinematics, then LegOffset/LegScale, rounded as sent.
+    """
+    return legs.leg_commands(geometry, inverse_kinematics(geometry, geometry.home_pose))
+
+
+def controller_params(*, geometry, period_s: float, mode: str = "trajectory",
+                      round_commands: bool = True, initial_offset=np.zeros(6),
+                      admittance_file: str = "", admittance_form: str = "auto",
+                      admittance_initial_velocity=np.zeros(6), sensor_file: str = "",
+                      calibration_file: str = "", calibration_bias=np.zeros(6),
+                      calibration_samples: int = calibration.CALIBRATION_SAMPLES,
+                      robot: str = "", gravity: bool = True, mounting_file: str = "",
+                      ramp_displacement=np.zeros(6), ramp_start_s: float = 0.0,
+                      ramp_duration_s: float = 1.0, sine_amplitude=np.zeros(6),
+                      sine_frequency_hz=np.zeros(6), leg_kp: float = DEFAULT_LEG_KP,
+                      leg_speed_limit_m_s: float | None = None,
+                      position_error_limit_m: float | None = None,
+                      piston_area_m2: float | None = None, rated_flow_m3_s: float | None = None,
+                      actuator_margin_m: float = ACTUATOR_MARGIN_M) -> core.ControllerParams:
+    """The controller's parameters from plain values and data-file paths.
+
+    Parameters
+    ----------
+    geometry : StewartGeometry
+        The platform (the geometry file every component reads).
+    period_s : float
+        Control period, s.
+    mode : str
+        One of :data:`.core.MODES`.
+    round_commands : bool
+        Whole-count leg commands (report C.13).
+    initial_offset : array_like, (6,)
+        Initial pose relative to the home pose, m and rad (admittance: the initial
+        displacement).
+    admittance_file : str
+        Admittance model file; empty: report table 4.1 (:data:`.admittance.DEFAULT_MODEL`).
+    admittance_form : str
+        "auto", "modal" or "physical" (:func:`.admittance.discretize`).
+    admittance_initial_velocity : array_like, (6,)
+        Initial rate of the admittance coordinates, m/s and rad/s.
+    sensor_file : str
+        Sensor data file for S_proc; empty: the built-in one.
+    calibration_file : str
+        Calibration file whose bias is subtracted; empty: ``calibration_bias``.
+    calibration_bias : array_like, (6,)
+        Channel bias, counts, when no calibration file is given.
+    calibration_samples : int
+        Samples per channel of the calibration mode (report 2.3: 100).
+    robot : str
+        Robot data file or built-in name for the gravity compensation; empty: no robot.
+    gravity : bool
+        Compensate 9.81 m/s^2 along -Z of {I} (components/environment.py).
+    mounting_file : str
+        Mounting file; empty: the built-in one.
+    ramp_displacement, ramp_start_s, ramp_duration_s, sine_amplitude, sine_frequency_hz
+        The trajectory (report C.8-C.10, :class:`.trajectory.TrajectoryParams`).
+    leg_kp : float
+        Kp of the leg loops commanded (the limits derive from it; must be the actuators').
+    leg_speed_limit_m_s, position_error_limit_m, piston_area_m2, rated_flow_m3_s : float or None
+        Safety limits; None derives them (:func:`.safety.derive_limits`).
+    actuator_margin_m : float
+        Stand-off of the actuator-limits check from each end stop, m.
+
+    Returns
+    -------
+    ControllerParams
+    """
+    trajectory = TrajectoryParams(
+        ramp_displacement=ramp_displacement, ramp_start_s=ramp_start_s, ramp_duration_s=ramp_duration_s,
+        sine_amplitude=sine_amplitude, sine_frequency_hz=sine_frequency_hz)
+    safety = derive_limits(
+        ServoParams.from_geometry(geometry, kp=leg_kp), leg_speed_limit_m_s=leg_speed_limit_m_s,
+        position_error_limit_m=position_error_limit_m, piston_area_m2=piston_area_m2,
+        rated_flow_m3_s=rated_flow_m3_s, actuator_margin_m=actuator_margin_m)
+    mounting = load_mounting(mounting_file) if mounting_file else DEFAULT_MOUNTING
+    s_proc = (sensor_core.s_proc(sensor_core.load_sensor_params(sensor_file)) if sensor_file
+              else DEFAULT_S_PROC)
+    bias = (calibration.load_calibration(calibration_file).bias_counts if calibration_file
+            else calibration_bias)
+    gravity_params = GravityParams(robot=load_robot(robot) if robot else None, mounting=mounting,
+                                   gravity_I=[0.0, 0.0, -GRAVITY_M_S2 if gravity else 0.0])
+    model = admittance.load_admittance_model(admittance_file) if admittance_file else admittance.DEFAULT_MODEL
+    return core.ControllerParams(
+        geometry=geometry, period_s=period_s, trajectory=trajectory, safety=safety,
+        round_commands=round_commands, mode=mode,
+        initial_pose=np.asarray(geometry.home_pose) + initial_offset,
+        admittance_model=model, admittance_xd0=admittance_initial_velocity,
+        admittance_form=admittance_form,
+        force=force.force_params(mounting=mounting, bias_counts=bias, S_proc=s_proc),
+        gravity=gravity_params, calibration_samples=calibration_samples)
