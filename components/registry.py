@@ -13,4 +13,5 @@ COMPONENTS: dict[str, tuple[str, str]] = {
     "sensor": ("sensor.fmu", "Sensor"),
     "probe": ("probe.fmu", "Probe"),
     "payload": ("payload.fmu", "Payload"),
+    "srms": ("srms.fmu", "Srms"),
 }

@@ -31,17 +31,30 @@ class Tolerance:
 @dataclass(frozen=True)
 class Tolerances:
     """Tolerance per variable: the first matching ``variables`` pattern, else its unit's,
-    else the default."""
+    else the default. ``scenarios`` holds rules for the scenarios whose name matches a
+    pattern (``[scenarios."srms_*_direct"]``): :meth:`for_scenario` puts them first."""
 
     default: Tolerance
     by_unit: dict[str, Tolerance]
     by_pattern: dict[str, Tolerance]
+    scenarios: dict[str, "Tolerances"] = None
 
     def of(self, name: str, unit: str | None) -> Tolerance:
         for pattern, tol in self.by_pattern.items():
             if fnmatch.fnmatchcase(name, pattern):
                 return tol
         return self.by_unit.get(unit or "", self.default)
+
+    def for_scenario(self, scenario: str) -> "Tolerances":
+        """These tolerances with the rules of every matching scenario section first."""
+        out = Tolerances(self.default, dict(self.by_unit), dict(self.by_pattern))
+        for pattern, rules in (self.scenarios or {}).items():
+            if fnmatch.fnmatchcase(scenario, pattern):
+                patterns = dict(rules.by_pattern)      # the scenario's rules are tried first
+                for key, value in out.by_pattern.items():
+                    patterns.setdefault(key, value)
+                out = Tolerances(rules.default or out.default, {**out.by_unit, **rules.by_unit}, patterns)
+        return out
 
 
 def load_tolerances(path: Path | None) -> Tolerances:
@@ -58,10 +71,16 @@ def load_tolerances(path: Path | None) -> Tolerances:
             raise ScenarioError(Problem(str(path), key, "must be a table with non-negative atol and rtol"))
         return Tolerance(float(entry.get("atol", 0.0)), float(entry.get("rtol", 0.0)))
 
-    default = tol(data.get("default", {}), "default")
-    units = {u: tol(e, f"units.{u}") for u, e in data.get("units", {}).items()}
-    patterns = {p: tol(e, f"variables.{p}") for p, e in data.get("variables", {}).items()}
-    return Tolerances(default, units, patterns)
+    def rules(table, where, default_required):
+        default = tol(table["default"], f"{where}default") if "default" in table else (
+            Tolerance(1e-9, 1e-9) if default_required else None)
+        units = {u: tol(e, f"{where}units.{u}") for u, e in table.get("units", {}).items()}
+        patterns = {p: tol(e, f"{where}variables.{p}") for p, e in table.get("variables", {}).items()}
+        return default, units, patterns
+
+    scenarios = {name: Tolerances(*rules(t, f"scenarios.{name}.", False))
+                 for name, t in data.get("scenarios", {}).items()}
+    return Tolerances(*rules(data, "", True), scenarios)
 
 
 @dataclass(frozen=True)

@@ -53,6 +53,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..vec3 import as_tuple, as_tuple33, cross, mat_vec
+
 #: Tolerance on negative eigenvalues of the robot's spatial inertia (relative to its
 #: largest): below it they are round-off and set to zero; beyond it the inertia is refused.
 PSD_TOLERANCE = 1e-10
@@ -88,12 +90,14 @@ def spatial_inertia(mass: float, com, inertia6) -> np.ndarray:
 
 
 def inertia_factor(M_E: np.ndarray) -> np.ndarray:
-    """L (6 x 6) with ``M_E = L L^T``; raises ``MassPropertiesError`` if M_E is not PSD."""
-    lam, V = np.linalg.eigh(0.5 * (M_E + M_E.T))
-    scale = max(float(np.max(np.abs(lam))), 1e-300)
-    if lam[0] < -PSD_TOLERANCE * scale:
-        raise MassPropertiesError(f"the robot's spatial inertia is not positive semi-definite "
-                                  f"(eigenvalue {lam[0]:.6g}): no rigid body has these mass properties")
+    """L (6 x 6) with ``M_E = L L^T``; raises ``MassPropertiesError`` if M_E is not PSD.
+
+    M_E is positive semi-definite exactly when the mass is not negative and the inertia
+    about the centre of mass is PSD (the Schur complement of the mass block is I_c), so
+    this one decomposition checks both."""
+    lam, V = np.linalg.eigh(M_E)
+    if lam[0] < -PSD_TOLERANCE * max(abs(lam[0]), abs(lam[-1]), 1e-300):
+        raise MassPropertiesError("the robot's spatial inertia is not positive semi-definite")
     return V * np.sqrt(np.clip(lam, 0.0, None))
 
 
@@ -193,6 +197,7 @@ class PlantState:
     U: np.ndarray
     mass_props: tuple
     steps: int = 0
+    solvers: _Solvers | None = None   #: cache for U and the last step
 
 
 @dataclass(frozen=True, eq=False)
@@ -210,8 +215,11 @@ class PlantOutputs:
 
 def added_mass_factor(params: PlantParams, inputs: PlantInputs) -> np.ndarray:
     """U = Phi^T L (n x 6), with A = I + U U^T the augmented modal mass (report eq (3.11))."""
-    check_mass_properties(inputs.mass, inputs.com, inputs.inertia)
-    L = inertia_factor(spatial_inertia(inputs.mass, inputs.com, inputs.inertia))
+    try:
+        L = inertia_factor(spatial_inertia(inputs.mass, inputs.com, inputs.inertia))
+    except (MassPropertiesError, np.linalg.LinAlgError, ValueError):
+        check_mass_properties(inputs.mass, inputs.com, inputs.inertia)   # says why
+        raise
     return params.phi.T @ L
 
 
@@ -231,23 +239,57 @@ def _solve(diag: np.ndarray, U: np.ndarray, r: np.ndarray) -> np.ndarray:
     return y - W @ np.linalg.solve(cap, U.T @ y)
 
 
-def velocity_wrench(params: PlantParams, inputs: PlantInputs, eta_dot: np.ndarray) -> np.ndarray:
-    """b(omega), the velocity-product wrench of the rigid robot (forces, moments about E)."""
-    if not params.velocity_terms or inputs.mass == 0.0 and not np.any(inputs.inertia):
-        return np.zeros(6)
-    w = params.phi[3:] @ eta_dot
-    c = np.asarray(inputs.com, dtype=float)
-    wwc = np.cross(w, np.cross(w, c))
-    force = inputs.mass * wwc
-    moment = np.cross(c, force)
+@dataclass(frozen=True, eq=False)
+class _Solvers:
+    """The two Woodbury solves of a step, for one added mass U and one step h: with A
+    (diagonal I) and with the effective matrix S (diagonal Lambda). Built once per change
+    of U or h; the capacitance matrices (6 x 6) inverted together."""
+
+    U: np.ndarray
+    h: float
+    diag: np.ndarray
+    W: np.ndarray
+    inv_A: np.ndarray
+    inv_S: np.ndarray
+
+    @classmethod
+    def build(cls, params: "PlantParams", U: np.ndarray, h: float) -> "_Solvers":
+        diag = 1.0 + 0.5 * h * params._d + 0.25 * h * h * params._k
+        W = U / diag[:, None]
+        caps = np.empty((2, U.shape[1], U.shape[1]))
+        caps[0] = U.T @ U
+        caps[1] = U.T @ W
+        caps += np.eye(U.shape[1])
+        inv = np.linalg.inv(caps)
+        return cls(U, h, diag, W, inv[0], inv[1])
+
+    def solve_A(self, r: np.ndarray) -> np.ndarray:
+        return r - self.U @ (self.inv_A @ (self.U.T @ r))
+
+    def solve_S(self, r: np.ndarray) -> np.ndarray:
+        y = r / self.diag
+        return y - self.W @ (self.inv_S @ (self.U.T @ y))
+
+
+def velocity_wrench(params: PlantParams, inputs: PlantInputs, eta_dot: np.ndarray) -> tuple:
+    """b(omega), the velocity-product wrench of the rigid robot (forces, then moments
+    about E), six floats (3-vector arithmetic on tuples: numpy's overhead would dominate)."""
+    if not params.velocity_terms:
+        return (0.0,) * 6
+    w = as_tuple(params.phi[3:] @ eta_dot)
+    c = as_tuple(inputs.com)
+    m = float(inputs.mass)
+    wwc = cross(w, cross(w, c))
+    force = (m * wwc[0], m * wwc[1], m * wwc[2])
+    moment = cross(c, force)
     if params.gyroscopic:
-        moment = moment + np.cross(w, inertia_tensor(inputs.inertia) @ w)
-    return np.concatenate([force, moment])
+        g = cross(w, mat_vec(as_tuple33(inertia_tensor(inputs.inertia)), w))
+        moment = (moment[0] + g[0], moment[1] + g[1], moment[2] + g[2])
+    return force + moment
 
 
 def _forcing(params: PlantParams, inputs: PlantInputs, eta_dot: np.ndarray) -> np.ndarray:
-    w = np.asarray(inputs.wrench_ext, dtype=float) - velocity_wrench(params, inputs, eta_dot)
-    return params.phi.T @ w
+    return params.phi.T @ (np.asarray(inputs.wrench_ext, dtype=float) - velocity_wrench(params, inputs, eta_dot))
 
 
 def _outputs(params: PlantParams, eta, eta_dot, eta_ddot) -> PlantOutputs:
@@ -304,14 +346,16 @@ def step(params: PlantParams, state: PlantState, inputs: PlantInputs, h: float) 
         U = added_mass_factor(params, inputs)
     else:
         props = state.mass_props
+    sv = state.solvers
+    if sv is None or sv.U is not U or sv.h != h:
+        sv = _Solvers.build(params, U, h)
     eta, v = state.eta, state.eta_dot
-    f = _forcing(params, inputs, v)
-    a0 = _acceleration(params, U, f, eta, v)
     d, k = params._d, params._k
+    f = _forcing(params, inputs, v)
+    a0 = sv.solve_A(f - d * v - k * eta)
     eta_p = eta + h * v + 0.25 * h * h * a0
     v_p = v + 0.5 * h * a0
-    diag = 1.0 + 0.5 * h * d + 0.25 * h * h * k
-    a1 = _solve(diag, U, f - d * v_p - k * eta_p)
+    a1 = sv.solve_S(f - d * v_p - k * eta_p)
     eta1 = eta_p + 0.25 * h * h * a1
     v1 = v_p + 0.5 * h * a1
-    return PlantState(eta1, v1, U, props, state.steps + 1), _outputs(params, eta1, v1, a1)
+    return PlantState(eta1, v1, U, props, state.steps + 1, sv), _outputs(params, eta1, v1, a1)

@@ -142,9 +142,9 @@ def test_velocity_products_are_the_reports_without_the_gyroscopic_moment():
     R = plant.cross_matrix(c)
     # report eq (3.12): + [Phi_u^T + Phi_l^T R] m1 {(Phi_l eta') x (R Phi_l eta')}
     report = (p.phi[:3].T + p.phi[3:].T @ R) @ (m * np.cross(w, R @ w))
-    assert np.allclose(-p.phi.T @ plant.velocity_wrench(p, inp, eta_dot), report, rtol=1e-12, atol=0)
-    with_gyro = plant.velocity_wrench(params_of(UNBERTH.truncated(8)), inp, eta_dot)
-    assert np.allclose(with_gyro[3:] - plant.velocity_wrench(p, inp, eta_dot)[3:],
+    assert np.allclose(-p.phi.T @ np.array(plant.velocity_wrench(p, inp, eta_dot)), report, rtol=1e-12, atol=0)
+    with_gyro = np.array(plant.velocity_wrench(params_of(UNBERTH.truncated(8)), inp, eta_dot))
+    assert np.allclose(with_gyro[3:] - np.array(plant.velocity_wrench(p, inp, eta_dot))[3:],
                        np.cross(w, plant.inertia_tensor(inertia) @ w), rtol=1e-12, atol=0)
 
 

@@ -63,3 +63,11 @@ def test_tubes_are_per_unit_and_exact_for_codes():
     assert tol.of("actuators.leg.counts[1]", "count").atol == 7.0
     golden = read_results(regression.golden_path(SCENARIOS[0]))
     assert all(d.passed for d in compare(golden, golden, tol))
+
+
+def test_scenario_sections_tighten_the_tubes_of_their_scenarios_only():
+    tol = load_tolerances(regression.TOLERANCES)
+    direct = tol.for_scenario("srms_unberth_puma560_direct")
+    assert direct.of("srms.ee.pose[1]", "m").atol == 1e-10
+    assert direct.of("controller.safety.ok", None).atol == 0.0      # global patterns still apply
+    assert tol.for_scenario("trajectory_z_sine").of("actuators.platform.pose[1]", "m").atol == 5e-4

@@ -10,6 +10,9 @@ UNITS: dict[str, dict[str, float]] = {
     "1": {},
     "count": {},            # Temposonics counts and leg commands (report eq 2.7b, C.13)
     "digit": {},            # D/A converter words (report eq 2.7a)
+    # mass-normalised modal coordinates (x = Phi eta, Phi in m/sqrt(kg)): FMI's base-unit
+    # exponents are integers, so the name carries the unit
+    "m.sqrt(kg)": {},
     "m": {"m": 1},
     "s": {"s": 1},
     "rad": {"rad": 1},
