@@ -658,7 +658,9 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean no
     if (!(q < 1e12))
         return fail(c, "fmi2DoStep: step %g s is %g servo ticks; too many for one step", h, q);
     const long long ticks = (long long)nearbyint(q);   /* Python round(): half to even */
-    if (ticks < 1 || fabs((double)ticks * sp - h) > 1e-9 * h)
+    /* 1 ns per tick, as the Python FMU: libcosim's whole-nanosecond 344 827 ns ticks, and the
+       round-off of h = t_next - t late in long runs (4.5e-13 s at t = 2048 s), must pass */
+    if (ticks < 1 || fabs((double)ticks * sp - h) > 1e-9 * (double)ticks)
         return fail(c, "actuators step %.17g s is not a whole number of servo ticks (%.17g s, 2900 Hz)",
                     h, sp);
     double command[6];

@@ -57,6 +57,22 @@ def test_a_step_that_is_not_a_whole_number_of_ticks_is_an_error(fmu):
         inst.close()
 
 
+def test_steps_off_the_tick_by_round_off_or_whole_nanoseconds_are_accepted(fmu):
+    # as the Python FMU: up to 1 ns per tick. A late tick of a long run (t_next - t as the
+    # master hands it at t = 2048 s) and libcosim's 344 827 ns tick must pass.
+    k = 5_939_202                                        # a tick near t = 2048 s
+    t = k / 2900
+    late = (k + 1) / 2900 - t
+    assert abs(late - TICK) > 1e-9 * TICK                # beyond a relative 1e-9 of the step
+    inst = _instance(fmu)
+    try:
+        inst.do_step(t, late)
+        inst.do_step(t + late, 344_827e-9)
+        inst.do_step(t + late + 344_827e-9, 29 * 344_827e-9)
+    finally:
+        inst.close()
+
+
 def test_geometry_file_is_refused_with_how_to_rebuild(fmu):
     inst = FmuInstance(fmu, "g")
     try:
