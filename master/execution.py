@@ -256,13 +256,19 @@ class Execution:
         returns the callables that take blocks of rows while the run goes (the result
         writers' ``rows``). The API opens the output folder and the writers there, so a
         run refused before that writes nothing.
+    blas_threads : int or None
+        Threads the BLAS libraries of this process may use during the run
+        (threadpoolctl). FMUs that run Python in the host (pythonfmu) share the master's
+        numpy; their small matrix products only lose to thread hand-offs, which on a
+        loaded machine made such runs many times slower. None leaves the setting alone.
     """
 
     def __init__(self, scenario: Scenario, progress: bool = False,
-                 sinks: Callable[[Columns], list[Callable]] | None = None):
+                 sinks: Callable[[Columns], list[Callable]] | None = None, blas_threads: int | None = 1):
         self.scenario = scenario
         self.progress = progress
         self.sinks = sinks
+        self.blas_threads = blas_threads
         self.slots: dict[str, _Slot] = {}
         self.grid = TimeGrid(scenario.start, scenario.base_step)
 
@@ -417,6 +423,14 @@ class Execution:
 
     # -- run ---------------------------------------------------------------------------------
     def run(self) -> RunOutcome:
+        """Run the scenario; always returns (a failure is the outcome's ``error``)."""
+        if self.blas_threads is None:
+            return self._run()
+        from threadpoolctl import threadpool_limits
+        with threadpool_limits(limits=self.blas_threads, user_api="blas"):
+            return self._run()
+
+    def _run(self) -> RunOutcome:
         sc = self.scenario
         stats = RunStats()
         wall0 = wallclock.perf_counter()

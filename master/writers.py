@@ -123,28 +123,25 @@ def matlab_name(name: str) -> str:
 class MatWriter(ResultWriter):
     """``results.mat`` (MATLAB 5): ``time``, ``names`` (cell array of the full names),
     ``values`` (one column per name), and one struct per instance whose fields are its
-    variables (``actuators.platform_pose_3``). Written at the end from the streamed rows."""
+    variables (``actuators.platform_pose_3``). Written at the end from the streamed rows,
+    column by column in bounded memory (:mod:`.matfile`)."""
 
     format = "mat"
     file_name = "results.mat"
 
     def close(self, data: np.ndarray) -> None:
-        from scipy.io import savemat
+        from . import matfile
         names = list(self.columns.names)
-        content: dict[str, object] = {
-            "time": np.ascontiguousarray(data[:, 0]),
-            "names": np.array(names, dtype=object),
-            "values": np.asfortranarray(data[:, 1:]),
-        }
-        structs: dict[str, dict] = {}
+        structs: dict[str, dict[str, int]] = {}
         for j, n in enumerate(names, start=1):
             instance, variable = n.split(".", 1)
-            structs.setdefault(matlab_name(instance), {})[matlab_name(variable)] = data[:, j]
-        for key, fields in structs.items():
-            if key in content:
-                key = f"{key}_"
-            content[key] = fields
-        savemat(str(self.path), content, long_field_names=True, do_compression=True)
+            structs.setdefault(matlab_name(instance), {})[matlab_name(variable)] = j
+        with open(self.path, "wb") as f:
+            matfile.write_header(f, {"names": np.array(names, dtype=object)})
+            matfile.write_double(f, "time", data, [0])
+            matfile.write_double(f, "values", data, range(1, len(names) + 1))
+            for key, fields in structs.items():
+                matfile.write_struct(f, f"{key}_" if key in ("time", "names", "values") else key, fields, data)
 
 
 class RowSpool:

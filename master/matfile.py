@@ -1,0 +1,117 @@
+"""Writing MATLAB 5 files column by column, compressed, in bounded memory.
+
+``scipy.io.savemat`` builds every variable in memory, and compresses each as one buffer,
+so a long run's results (an hour at 100 Hz of 60 variables is 170 MB) would need several
+times their size. This writer streams each variable from the recorded rows (a memory map
+for long runs) through ``zlib`` into the file, a block of rows at a time: the elements are
+MATLAB's own (level 5 MAT-file format: ``miCOMPRESSED`` wrapping ``miMATRIX`` of class
+double, or a struct of double fields), so MATLAB, Octave and ``scipy.io.loadmat`` read
+them. Small variables (the cell array of names) still go through scipy.
+"""
+from __future__ import annotations
+
+import struct
+import zlib
+from io import BytesIO
+
+import numpy as np
+
+_MI_INT8, _MI_INT32, _MI_UINT32, _MI_DOUBLE, _MI_MATRIX, _MI_COMPRESSED = 1, 5, 6, 9, 14, 15
+_MX_STRUCT, _MX_DOUBLE = 2, 6
+#: Field names are padded to this length (MATLAB's limit is 63 characters).
+FIELD_NAME_LENGTH = 64
+#: Rows converted at a time (bounds the memory of one write to 8 bytes x this x columns).
+BLOCK_ROWS = 1 << 16
+
+
+def _tag(mdtype: int, nbytes: int) -> bytes:
+    return struct.pack("<ii", mdtype, nbytes)
+
+
+def _padded(data: bytes) -> bytes:
+    return data + b"\0" * (-len(data) % 8)
+
+
+def _element(mdtype: int, data: bytes) -> bytes:
+    return _tag(mdtype, len(data)) + _padded(data)
+
+
+def _matrix_header(cls: int, dims: tuple[int, int], name: str) -> bytes:
+    """Array flags, dimensions and name: the start of a miMATRIX's content."""
+    return (_element(_MI_UINT32, struct.pack("<II", cls, 0)) + _element(_MI_INT32, struct.pack("<ii", *dims))
+            + _element(_MI_INT8, name.encode("ascii")))
+
+
+def _double_matrix_size(name: str, rows: int, cols: int) -> int:
+    return len(_matrix_header(_MX_DOUBLE, (rows, cols), name)) + 8 + 8 * rows * cols
+
+
+class _Compressed:
+    """One ``miCOMPRESSED`` element: its byte count is patched once the stream is done."""
+
+    def __init__(self, f):
+        self.f = f
+        self.start = f.tell()
+        f.write(_tag(_MI_COMPRESSED, 0))
+        self.z = zlib.compressobj()
+        self.n = 0
+
+    def write(self, data: bytes) -> None:
+        out = self.z.compress(data)
+        self.f.write(out)
+        self.n += len(out)
+
+    def close(self) -> None:
+        out = self.z.flush()
+        self.f.write(out)
+        self.n += len(out)
+        end = self.f.tell()
+        self.f.seek(self.start + 4)
+        self.f.write(struct.pack("<i", self.n))
+        self.f.seek(end)
+
+
+def _write_columns(sink, data: np.ndarray, columns) -> None:
+    """The double data of ``data[:, columns]`` in MATLAB's column-major order, by blocks."""
+    rows = data.shape[0]
+    for j in columns:
+        for r0 in range(0, rows, BLOCK_ROWS):
+            sink(np.ascontiguousarray(data[r0:r0 + BLOCK_ROWS, j], dtype="<f8").tobytes())
+
+
+def write_double(f, name: str, data: np.ndarray, columns) -> None:
+    """Variable ``name``: the matrix ``data[:, columns]`` (rows x len(columns))."""
+    rows, cols = data.shape[0], len(columns)
+    z = _Compressed(f)
+    z.write(_tag(_MI_MATRIX, _double_matrix_size(name, rows, cols)))
+    z.write(_matrix_header(_MX_DOUBLE, (rows, cols), name))
+    z.write(_tag(_MI_DOUBLE, 8 * rows * cols))
+    _write_columns(z.write, data, columns)
+    z.close()
+
+
+def write_struct(f, name: str, fields: dict[str, int], data: np.ndarray) -> None:
+    """Variable ``name``: a 1 x 1 struct whose field ``k`` is the column ``data[:, fields[k]]``."""
+    rows = data.shape[0]
+    names = b"".join(k.encode("ascii")[:FIELD_NAME_LENGTH - 1].ljust(FIELD_NAME_LENGTH, b"\0") for k in fields)
+    head = (_matrix_header(_MX_STRUCT, (1, 1), name)
+            + struct.pack("<HHi", _MI_INT32, 4, FIELD_NAME_LENGTH)      # small data element
+            + _element(_MI_INT8, names))
+    field_size = _double_matrix_size("", rows, 1)
+    z = _Compressed(f)
+    z.write(_tag(_MI_MATRIX, len(head) + len(fields) * (8 + field_size)))
+    z.write(head)
+    for j in fields.values():
+        z.write(_tag(_MI_MATRIX, field_size))
+        z.write(_matrix_header(_MX_DOUBLE, (rows, 1), ""))
+        z.write(_tag(_MI_DOUBLE, 8 * rows))
+        _write_columns(z.write, data, [j])
+    z.close()
+
+
+def write_header(f, small: dict) -> None:
+    """The file header and the small variables ``small`` (written by scipy)."""
+    from scipy.io.matlab import savemat
+    buf = BytesIO()
+    savemat(buf, small, do_compression=True, long_field_names=True)
+    f.write(buf.getvalue())
