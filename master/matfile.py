@@ -10,6 +10,7 @@ them. Small variables (the cell array of names) still go through scipy.
 """
 from __future__ import annotations
 
+import mmap
 import struct
 import zlib
 from io import BytesIO
@@ -71,12 +72,28 @@ class _Compressed:
         self.f.seek(end)
 
 
+def _release(data: np.ndarray, r0: int, r1: int) -> None:
+    """Give back the pages of rows r0..r1 of a memory-mapped ``data`` (they are clean and
+    on disk): a column-major pass over a row-major file touches every page, and the
+    resident pages would otherwise add up to the whole file."""
+    mm = getattr(data, "_mmap", None)
+    if mm is None or not hasattr(mm, "madvise"):
+        return
+    page = mmap.PAGESIZE
+    start = (int(data.offset) + r0 * data.strides[0]) // page * page
+    end = int(data.offset) + r1 * data.strides[0]
+    if end > start:
+        mm.madvise(mmap.MADV_DONTNEED, start, end - start)
+
+
 def _write_columns(sink, data: np.ndarray, columns) -> None:
     """The double data of ``data[:, columns]`` in MATLAB's column-major order, by blocks."""
     rows = data.shape[0]
     for j in columns:
         for r0 in range(0, rows, BLOCK_ROWS):
-            sink(np.ascontiguousarray(data[r0:r0 + BLOCK_ROWS, j], dtype="<f8").tobytes())
+            r1 = min(rows, r0 + BLOCK_ROWS)
+            sink(np.ascontiguousarray(data[r0:r1, j], dtype="<f8").tobytes())
+            _release(data, r0, r1)
 
 
 def write_double(f, name: str, data: np.ndarray, columns) -> None:
