@@ -21,6 +21,7 @@ parameters from the parameter values (``parameters``). No physics here.
 from __future__ import annotations
 
 import math
+import operator
 from dataclasses import dataclass
 from fractions import Fraction
 
@@ -269,6 +270,11 @@ class CoreAdapter(VesAdapter):
         # a NamedTuple whose fields the map names in order is built positionally (cheaper)
         self._positional = tuple(self.INPUT_MAP) == tuple(getattr(self.INPUTS, "_fields", ()))
         self._output_plan = [(field, self._slot(name)) for field, name in self.OUTPUT_MAP.items()]
+        fields = tuple(self.OUTPUT_MAP)
+        getter = operator.attrgetter(*fields) if fields else (lambda o: ())
+        # attrgetter of one name returns the value itself, not a 1-tuple
+        self._output_values = getter if len(fields) != 1 else (lambda o: (getter(o),))
+        self._out_slices = None
         self._steps = 0
 
     def _slot(self, name: str):
@@ -323,17 +329,32 @@ class CoreAdapter(VesAdapter):
         return self.INPUTS(**{field: v for (field, _), v in zip(self._input_plan, values)})
 
     def publish(self, outputs) -> None:
-        """Write the core's outputs to the output variables."""
+        """Write the core's outputs to the output variables.
+
+        The slices are fixed by the first outputs after (re)initialization: a core's
+        output lengths are fixed by its parameters, and the unused tail of a longer
+        vector variable is zeroed then, once.
+        """
+        values = self._output_values(outputs)
+        if self._out_slices is None:
+            self._out_slices = self._slices_of(values)
         x = self._x
-        for field, (i, n, _) in self._output_plan:
-            v = getattr(outputs, field)
+        for v, where in zip(values, self._out_slices):
+            if where.__class__ is int:
+                x[where] = float(v)
+            else:
+                x[where] = v
+
+    def _slices_of(self, values) -> list:
+        out = []
+        for v, (_, (i, n, _)) in zip(values, self._output_plan):
             if n is None:
-                x[i] = float(v)
+                out.append(i)
                 continue
             k = len(v)
-            x[i:i + k] = v
-            if k < n:
-                x[i + k:i + n] = 0.0
+            self._x[i + k:i + n] = 0.0
+            out.append(slice(i, i + k))
+        return out
 
     # -- lifecycle ---------------------------------------------------------------------------
     def initialize(self) -> None:
@@ -341,6 +362,7 @@ class CoreAdapter(VesAdapter):
         self.params = self.parameters(self.period_s)
         self.state, self.last_outputs = self.CORE.initial_state(self.params, self.inputs(0.0))
         self._steps = 0
+        self._out_slices = None             # new parameters may have other output lengths
         self.publish(self.last_outputs)
 
     def advance(self, t: float, h: float) -> None:
@@ -348,6 +370,7 @@ class CoreAdapter(VesAdapter):
             self.period_s = h
             self.params = self.parameters(h)
             self.state, _ = self.CORE.initial_state(self.params, self.inputs(t))
+            self._out_slices = None
         self.state, self.last_outputs = self.CORE.step(self.params, self.state, self.inputs(t), h)
         self._steps += 1
         self.publish(self.last_outputs)

@@ -63,9 +63,9 @@ class ActuatorInputs(NamedTuple):
     leg_command: np.ndarray
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class ActuatorState:
-    """State of the actuators at t_n.
+    """State of the actuators at t_n (a new one every step; never modified).
 
     Attributes
     ----------
@@ -118,11 +118,6 @@ def command_counts(params: ActuatorParams, pose) -> np.ndarray:
                    * params.servo.counts_per_m)
 
 
-def _platform(params: ActuatorParams, pose, lengths_dot, lengths_ddot):
-    twist = forward_velocity(params.geometry, pose, lengths_dot)
-    return twist, forward_acceleration(params.geometry, pose, twist, lengths_ddot)
-
-
 def initial_state(params: ActuatorParams, inputs: ActuatorInputs) -> tuple[ActuatorState, ActuatorOutputs]:
     """The legs at rest holding the initial command, and the platform they hold.
 
@@ -148,7 +143,8 @@ def initial_state(params: ActuatorParams, inputs: ActuatorInputs) -> tuple[Actua
     geom = params.geometry
     pose = forward_kinematics(geom, sv.length, guess=np.asarray(geom.home_pose, dtype=float))
     zeros = np.zeros(6)
-    twist, twist_dot = _platform(params, pose, zeros, zeros)
+    twist = forward_velocity(geom, pose, zeros)
+    twist_dot = forward_acceleration(geom, pose, twist, zeros)
     return ActuatorState(sv, pose), ActuatorOutputs(sv.counts, sv.length, zeros, zeros, zeros, zeros,
                                                     pose, twist, twist_dot)
 
@@ -191,6 +187,7 @@ def step(params: ActuatorParams, state: ActuatorState, inputs: ActuatorInputs,
     for _ in range(ticks):
         sv, out = servo.servo_step(params.servo, sv, command)
         pose = forward_kinematics(geom, out.length, guess=pose)
-    twist, twist_dot = _platform(params, pose, out.velocity_fk, out.acceleration_fk)
+    twist = forward_velocity(geom, pose, out.velocity_fk)
+    twist_dot = forward_acceleration(geom, pose, twist, out.acceleration_fk)
     return ActuatorState(sv, pose), ActuatorOutputs(out.counts, out.length, out.velocity, out.acceleration,
                                                     out.da_word, out.current_mA, pose, twist, twist_dot)
