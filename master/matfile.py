@@ -72,7 +72,7 @@ class _Compressed:
         self.f.seek(end)
 
 
-def _release(data: np.ndarray, r0: int, r1: int) -> None:
+def release_pages(data: np.ndarray, r0: int, r1: int) -> None:
     """Give back the pages of rows r0..r1 of a memory-mapped ``data`` (they are clean and
     on disk): a column-major pass over a row-major file touches every page, and the
     resident pages would otherwise add up to the whole file."""
@@ -93,7 +93,19 @@ def _write_columns(sink, data: np.ndarray, columns) -> None:
         for r0 in range(0, rows, BLOCK_ROWS):
             r1 = min(rows, r0 + BLOCK_ROWS)
             sink(np.ascontiguousarray(data[r0:r1, j], dtype="<f8").tobytes())
-            _release(data, r0, r1)
+            release_pages(data, r0, r1)
+
+
+def column(data: np.ndarray, j: int) -> np.ndarray:
+    """Column ``j`` of the rows as a contiguous array, read by blocks; the pages of a
+    memory-mapped spool are given back as they are read (plots, summaries)."""
+    rows = data.shape[0]
+    out = np.empty(rows)
+    for r0 in range(0, rows, BLOCK_ROWS):
+        r1 = min(rows, r0 + BLOCK_ROWS)
+        out[r0:r1] = data[r0:r1, j]
+        release_pages(data, r0, r1)
+    return out
 
 
 def write_double(f, name: str, data: np.ndarray, columns) -> None:

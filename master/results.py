@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .matfile import column as read_column
 from .scenario import Scenario
 from .timebase import format_time
 
@@ -94,13 +95,13 @@ def write_plots(out_dir: Path, scenario: Scenario, data: np.ndarray, names: list
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     written = []
-    t = data[:, 0]
+    t = read_column(data, 0)
     for plot in scenario.plots:
         fig, ax = plt.subplots(figsize=(7.5, 4.2), layout="constrained")
         for ref, label in zip(plot.signals, plot.labels):
-            ax.plot(t, data[:, column[str(ref)]] * plot.scale, label=label)
+            ax.plot(t, read_column(data, column[str(ref)]) * plot.scale, label=label)
         if plot.difference is not None:
-            a, b = (data[:, column[str(r)]] for r in plot.difference)
+            a, b = (read_column(data, column[str(r)]) for r in plot.difference)
             ax.plot(t, (a - b) * plot.scale, label=f"{plot.difference[0]} - {plot.difference[1]}")
         ax.set_title(plot.title)
         ax.set_xlabel(plot.xlabel)
@@ -119,7 +120,7 @@ def summary(data: np.ndarray, columns: list[str], names: list[str]) -> dict[str,
     out = {}
     index = {n: j for j, n in enumerate(columns, start=1)}
     for n in names:
-        x = np.asarray(data[:, index[n]], dtype=float)
+        x = read_column(data, index[n])
         out[n] = {"mean": float(np.mean(x)), "min": float(np.min(x)), "max": float(np.max(x)),
                   "peak": float(np.max(np.abs(x))), "rms": float(np.sqrt(np.mean(x * x)))}
     return out
