@@ -17,23 +17,26 @@ import numpy as np
 from .errors import SimulationError, StopConditionMet
 from .execution import Execution, RunOutcome
 from .results import manifest, write_manifest, write_plots
+from .limits import DEFAULT_LIMITS, Limits
 from .resolver import ComponentResolver, default_resolver
 from .scenario import Scenario, load_scenario
 from .writers import WRITERS, Columns
 
 
-def load(path: str | Path, components: ComponentResolver | None = None) -> Scenario:
+def load(path: str | Path, components: ComponentResolver | None = None,
+         limits: Limits = DEFAULT_LIMITS) -> Scenario:
     """Load and validate a scenario (raises ``ScenarioError`` listing every problem).
 
     Built-in components are resolved by ``components`` or, without one, by the resolver
     an installed application registers (:mod:`master.resolver`), which may build their
-    FMUs first. A ``.ssp`` file is read as an SSP 1.0 archive (``master.ssp.load_ssp``)."""
+    FMUs first. A ``.ssp`` file is read as an SSP 1.0 archive (``master.ssp.load_ssp``).
+    ``limits`` (:class:`master.limits.Limits`) bound the file and the run's ticks."""
     if components is None:
         components = default_resolver()
     if Path(path).suffix.lower() == ".ssp":
         from .ssp import load_ssp
-        return load_ssp(path, components)
-    return load_scenario(path, components)
+        return load_ssp(path, components, limits)
+    return load_scenario(path, components, limits)
 
 
 def simulate(scenario: str | Path | Scenario, progress: bool = False) -> np.ndarray:
@@ -48,6 +51,7 @@ def simulate(scenario: str | Path | Scenario, progress: bool = False) -> np.ndar
 
 
 def default_out_dir(scenario: Scenario) -> Path:
+    """``output.directory`` (inside the scenario's folder) or ``results/<scenario name>/``."""
     return Path(scenario.directory) if scenario.directory else Path("results") / scenario.name
 
 

@@ -9,13 +9,14 @@ from __future__ import annotations
 
 import logging
 import math
-import tomllib
+import re
 from dataclasses import dataclass, field
 from fractions import Fraction
 from pathlib import Path
 from .algorithms import ALGORITHMS
 from .conditions import Condition, parse_condition
 from .errors import Problem, Problems, ScenarioError
+from .limits import DEFAULT_LIMITS, Limits, read_toml
 from .fmi import FmuFile, Variable
 from .names import Ref, expand, split_instance, suggest
 from .resolver import ComponentResolver, domain_problems
@@ -148,25 +149,22 @@ class _Collector(Problems):
         self.warnings.append(Problem(self.source, key, message))
 
 
-def load_scenario(path: str | Path, components: ComponentResolver | None = None) -> Scenario:
+def load_scenario(path: str | Path, components: ComponentResolver | None = None,
+                  limits: Limits = DEFAULT_LIMITS) -> Scenario:
     """Read and validate a scenario file; raise ``ScenarioError`` listing every problem.
 
     ``components`` resolves built-in component names to FMUs (:mod:`.resolver`); its
-    ``check`` (if any) sees the scenario once the master's own checks pass."""
+    ``check`` (if any) sees the scenario once the master's own checks pass. ``limits``
+    (:mod:`.limits`) bound the file, its nesting and the run's ticks."""
     path = Path(path)
-    source = str(path)
-    if not path.is_file():
-        raise ScenarioError(Problem(source, "", "scenario file not found"))
-    text = path.read_text(encoding="utf-8")
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(Problem(source, "", f"not valid TOML: {exc}")) from None
-    return scenario_from_data(data, path, text, components)
+    text, data, problem = read_toml(path, "scenario file", limits)
+    if problem is not None:
+        raise ScenarioError(problem)
+    return scenario_from_data(data, path, text, components, limits=limits)
 
 
 def scenario_from_data(data: dict, path: Path, text: str, components: ComponentResolver | None = None,
-                       base_dir: Path | None = None) -> Scenario:
+                       base_dir: Path | None = None, limits: Limits = DEFAULT_LIMITS) -> Scenario:
     """Validate scenario data (the TOML structure, however it was obtained: a file, an SSP
     archive) and build the ``Scenario``; raise ``ScenarioError`` listing every problem.
 
@@ -190,8 +188,9 @@ def scenario_from_data(data: dict, path: Path, text: str, components: ComponentR
         c.add("simulation.algorithm", f"'{algorithm}' is not one of {', '.join(ALGORITHMS)}")
         algorithm = "jacobi"
     seed = sim.get("seed", 0)
-    if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
-        c.add("simulation.seed", f"must be a non-negative integer, got {seed!r}")
+    if not isinstance(seed, int) or isinstance(seed, bool) or not 0 <= seed <= INT32_MAX:
+        c.add("simulation.seed", f"must be an integer in 0..{INT32_MAX} (it is set into FMU Integer "
+              f"parameters), got {seed!r}")
         seed = 0
 
     instances = _instances(c, data, base_dir, components)
@@ -216,6 +215,14 @@ def scenario_from_data(data: dict, path: Path, text: str, components: ComponentR
         value = {"start": start, "stop": stop}[key]
         if value is not None and base_step is not None and ticks(value, base_step) is None:
             c.add(label, f"{format_time(value)} s is not a multiple of the base step {format_time(base_step)} s")
+    if start is not None and stop is not None and base_step is not None and stop > start:
+        n = (stop - start) / base_step
+        if n > limits.max_ticks:
+            digits = len(str(int(n)))
+            size = f"{float(n):.4g}" if digits < 300 else f"a {digits}-digit number of"
+            c.add("simulation.stop", f"{format_time(stop - start) if digits < 300 else 'the run'} at a base step of "
+                  f"{format_time(base_step) if len(str(base_step)) < 300 else 'that'} s is {size} ticks, beyond "
+                  f"the limit of {limits.max_ticks} (raise it with --max-ticks)")
 
     connections = _connections(c, data, instances)
     shared = _shared_parameters(c, data, instances, base_dir)
@@ -225,7 +232,7 @@ def scenario_from_data(data: dict, path: Path, text: str, components: ComponentR
     stop_conditions = _stop_conditions(c, sim, instances)
     stop_report = [r for i, item in enumerate(_str_list(c, sim, "stop_report", "simulation.stop_report"))
                    for r in _refs(c, f"simulation.stop_report[{i}]", item, instances)]
-    formats, directory = _output(c, data)
+    formats, directory = _output(c, data, base_dir)
     plots = _plots(c, data, instances)
 
     if c.problems:
@@ -302,8 +309,9 @@ def _instances(c: _Collector, data: dict, base_dir: Path,
         if not isinstance(spec, dict):
             c.add(where, "must be a table")
             continue
-        if "." in name or "[" in name:
-            c.add(where, "instance names may not contain '.' or '['")
+        if not INSTANCE_NAME.fullmatch(name):
+            c.add(where, f"instance name {name!r} is not an identifier: a letter, then letters, digits or '_', "
+                  "at most 63 characters (every result format must carry it unchanged)")
             continue
         c.unknown_keys(spec, _INSTANCE_KEYS, where)
         step = _time(c, spec, f"{where}.step", spec.get("step"), required=True, positive=True)
@@ -398,6 +406,16 @@ def _settable(var: Variable, table_key: str, allowed: tuple[str, ...]) -> str | 
     return None
 
 
+#: Instance names every result format carries unchanged (CSV headers, MATLAB struct names).
+INSTANCE_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,62}")
+INT32_MAX = 2**31 - 1
+#: Range of each FMI integer type (FMI 2.0 Integer and Enumeration are 32-bit).
+_INT_RANGE = {"Integer": (-2**31, INT32_MAX), "Enumeration": (-2**31, INT32_MAX),
+              "Int8": (-2**7, 2**7 - 1), "UInt8": (0, 2**8 - 1), "Int16": (-2**15, 2**15 - 1),
+              "UInt16": (0, 2**16 - 1), "Int32": (-2**31, INT32_MAX), "UInt32": (0, 2**32 - 1),
+              "Int64": (-2**63, 2**63 - 1), "UInt64": (0, 2**64 - 1)}
+
+
 def _value_problem(var: Variable, value) -> str | None:
     kind = var.kind
     if kind == "boolean":
@@ -408,7 +426,11 @@ def _value_problem(var: Variable, value) -> str | None:
         return f"'{var.name}' is {var.type}; give a number, not {value!r}"
     if kind == "integer" and not isinstance(value, int):
         return f"'{var.name}' is {var.type}; give an integer, not {value!r}"
-    if not math.isfinite(value):
+    if kind == "integer":
+        lo, hi = _INT_RANGE.get(var.type, (-2**31, INT32_MAX))
+        if not lo <= value <= hi:
+            return f"{value} does not fit '{var.name}', an FMI {var.type} ({lo}..{hi})"
+    elif not math.isfinite(value):
         return f"'{var.name}' must be finite, got {value!r}"
     lo = float(var.min) if var.min not in (None, "") else -math.inf
     hi = float(var.max) if var.max not in (None, "") else math.inf
@@ -631,7 +653,7 @@ def _stop_conditions(c: _Collector, sim: dict, instances: dict[str, Instance]) -
     return result
 
 
-def _output(c: _Collector, data: dict) -> tuple[list[str], str | None]:
+def _output(c: _Collector, data: dict, base_dir: Path) -> tuple[list[str], str | None]:
     table = _table(c, data, "output")
     c.unknown_keys(table, _OUTPUT_KEYS, "output")
     formats = _str_list(c, table, "formats", "output.formats") if "formats" in table else list(WRITERS)
@@ -642,7 +664,40 @@ def _output(c: _Collector, data: dict) -> tuple[list[str], str | None]:
     if directory is not None and not isinstance(directory, str):
         c.add("output.directory", "must be a string")
         directory = None
+    if directory is not None:
+        resolved = _inside(base_dir, directory)
+        if resolved is None:
+            c.add("output.directory", f"{directory!r} is not inside the scenario's folder {base_dir}: a scenario "
+                  "writes only below its own folder (name any other folder on the command line: --out)")
+        directory = resolved
     return formats, directory
+
+
+def _text_problem(text) -> str | None:
+    """A plot text matplotlib cannot draw (its mathtext between $ signs), checked now so
+    that a run is not lost at its end."""
+    if text is None:
+        return None
+    if not isinstance(text, str):
+        return f"must be a string, got {text!r}"
+    if "$" not in text.replace(r"\$", ""):
+        return None
+    from matplotlib.mathtext import MathTextParser
+    try:
+        MathTextParser("path").parse(text)
+    except ValueError as exc:
+        first = str(exc).strip().splitlines()
+        return f"matplotlib cannot draw {text!r} ({first[-1] if first else 'mathtext error'}); escape $ as \\$"
+    return None
+
+
+def _inside(base_dir: Path, relative: str) -> str | None:
+    """``base_dir / relative`` with symbolic links resolved, if it stays below base_dir."""
+    if not relative or Path(relative).is_absolute():
+        return None
+    base = base_dir.resolve()
+    target = (base / relative).resolve()
+    return str(target) if target == base or base in target.parents else None
 
 
 def _plots(c: _Collector, data: dict, instances: dict[str, Instance]) -> list[Plot]:
@@ -684,6 +739,14 @@ def _plots(c: _Collector, data: dict, instances: dict[str, Instance]) -> list[Pl
         if isinstance(scale, bool) or not isinstance(scale, (int, float)):
             c.add(f"{where}.scale", "must be a number")
             scale = 1.0
+        for key in ("title", "ylabel", "xlabel"):
+            problem = _text_problem(item.get(key))
+            if problem:
+                c.add(f"{where}.{key}", problem)
+        for j, label in enumerate(labels):
+            problem = _text_problem(label)
+            if problem:
+                c.add(f"{where}.labels[{j}]", problem)
         result.append(Plot(file=file, title=str(item.get("title", file[:-4])),
                            ylabel=str(item.get("ylabel", "")), signals=tuple(signals),
                            labels=tuple(labels) or tuple(str(s) for s in signals),

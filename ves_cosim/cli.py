@@ -28,7 +28,9 @@ from .components import BuiltinComponents  # noqa: E402
 
 
 def _load(args):
-    return api.load(args.scenario, components=BuiltinComponents(args.fmu_dir))
+    from master.limits import Limits
+    return api.load(args.scenario, components=BuiltinComponents(args.fmu_dir),
+                    limits=Limits(max_ticks=args.max_ticks))
 
 
 def _cmd_run(args) -> int:
@@ -148,6 +150,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="ves-cosim", description=__doc__.split("\n")[0])
     parser.add_argument("--fmu-dir", type=Path, default=None,
                         help="where built-in component FMUs are built and found (default: fmus/)")
+    parser.add_argument("--max-ticks", type=int, default=10**9, metavar="N",
+                        help="refuse runs of more base ticks (default 10^9: 96 h at 2900 Hz)")
     parser.add_argument("-v", "--verbose", action="count", default=0,
                         help="show FMU log messages (-v: info, -vv: debug)")
     sub = parser.add_subparsers(dest="command", required=True)
