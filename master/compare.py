@@ -10,6 +10,7 @@ the compressed ``.npz`` goldens of the regression suite.
 """
 from __future__ import annotations
 
+import csv
 import fnmatch
 import json
 import math
@@ -108,8 +109,8 @@ def read_results(path: str | Path) -> Results:
             data = z["data"]
         return Results(data[:, 0], {n: data[:, i + 1] for i, n in enumerate(names)},
                        meta.get("units", {}), meta.get("status"), str(path))
-    with open(path, encoding="utf-8") as f:
-        header = [h.strip().strip('"') for h in f.readline().strip().split(",")]
+    with open(path, encoding="utf-8", newline="") as f:
+        header = next(csv.reader(f), [])       # quoted names may hold commas and quotes
     data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
     if not header or header[0] != "time":
         raise ScenarioError(Problem(str(path), "", "first column must be 'time'"))

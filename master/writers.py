@@ -96,7 +96,8 @@ class CsvWriter(ResultWriter):
         super().__init__(path, columns)
         self._file = _RawFile(self.path)
         names = ("time",) + columns.names
-        self._file.write((",".join(f'"{n}"' for n in names) + "\n").encode())
+        # RFC 4180: every name quoted, a quote inside doubled (Modelica names hold any character)
+        self._file.write((",".join('"' + n.replace('"', '""') + '"' for n in names) + "\n").encode())
         self._fmt = ",".join(["%.17g"] + ["%.17g" if k == "real" else "%d" for k in columns.kinds]) + "\n"
 
     def rows(self, block: np.ndarray) -> None:
@@ -119,6 +120,17 @@ def matlab_name(name: str) -> str:
     return text[:63]
 
 
+def _unique(name: str, taken) -> str:
+    """``name``, or ``name_2``, ``name_3``... if taken: two variables whose MATLAB names
+    coincide (``der(x)`` and ``der_x``) keep separate fields; ``names`` has the exact ones."""
+    if name not in taken:
+        return name
+    i = 2
+    while f"{name[:59]}_{i}" in taken:
+        i += 1
+    return f"{name[:59]}_{i}"
+
+
 @register
 class MatWriter(ResultWriter):
     """``results.mat`` (MATLAB 5): ``time``, ``names`` (cell array of the full names),
@@ -135,7 +147,8 @@ class MatWriter(ResultWriter):
         structs: dict[str, dict[str, int]] = {}
         for j, n in enumerate(names, start=1):
             instance, variable = n.split(".", 1)
-            structs.setdefault(matlab_name(instance), {})[matlab_name(variable)] = j
+            fields = structs.setdefault(matlab_name(instance), {})
+            fields[_unique(matlab_name(variable), fields)] = j
         with open(self.path, "wb") as f:
             matfile.write_header(f, {"names": np.array(names, dtype=object)})
             matfile.write_double(f, "time", data, [0])

@@ -36,3 +36,25 @@ def test_a_large_result_is_written_in_bounded_memory(tmp_path):
     assert peak < 8 << 20, peak                  # a few blocks, not the 34 MB
     m = loadmat(tmp_path / "r.mat")
     assert np.array_equal(m["values"], np.asarray(data[:, 1:]))
+
+
+def test_names_no_format_can_hold_as_they_are_are_kept_apart_losslessly(tmp_path):
+    from master.compare import read_results
+    from master.writers import CsvWriter
+    names = ('m.der(body.v[1])', "m.der_body_v_1", 'm.say "hi", twice')
+    data = np.column_stack([np.arange(3.0), np.ones(3), 2 * np.ones(3), 3 * np.ones(3)])
+    columns = Columns(names, ("real",) * 3)
+    MatWriter(tmp_path / "r.mat", columns).close(data)
+    m = loadmat(tmp_path / "r.mat")
+    assert [str(n[0]) for n in m["names"].ravel()] == list(names)
+    fields = m["m"][0, 0]
+    assert np.array_equal(fields["der_body_v_1"].ravel(), data[:, 1])
+    assert np.array_equal(fields["der_body_v_1_2"].ravel(), data[:, 2])
+    w = CsvWriter(tmp_path / "r.csv", columns)
+    w.rows(data)
+    w.close(data)
+    import csv
+    with open(tmp_path / "r.csv", newline="") as f:
+        header = next(csv.reader(f))
+    assert header == ["time", *names]
+    assert list(read_results(tmp_path / "r.csv").columns) == list(names)
