@@ -12,7 +12,7 @@ from components import filters
 from components.controller.calibration import load_calibration
 from components.sensor import core as sensor_core
 from components.stewart.mounting import load_mounting
-from conftest import ROOT, load_analysis
+from conftest import ROOT, edit, load_analysis
 from master.compare import read_results
 from ves_cosim.regression import golden_path
 
@@ -22,7 +22,7 @@ SENSOR = sensor_core.load_sensor_params()
 def test_calibration_reproduces_the_committed_file_and_finds_the_bias(tmp_path):
     text = (ROOT / "scenarios" / "calibration.toml").read_text()
     out = tmp_path / "calibration.toml"
-    text = text.replace('{ path = "../results/calibration.toml" }', f'"{out}"')
+    text = edit(text, '{ path = "../results/calibration.toml" }', f'"{out}"')
     scenario = tmp_path / "calibration_run.toml"
     scenario.write_text(text)
     master.simulate(scenario)
@@ -56,14 +56,14 @@ def _wrench_run(write_scenario, trajectory: str, q: list[float]):
     bias = ", ".join(repr(float(b)) for b in sensor_core.bias_counts(SENSOR))
     text = (ROOT / "scenarios" / "puma_on_msd.toml").read_text()
     text = text[:text.index("[record]")]
-    text = text.replace("stop = 8\n", "stop = 1\n").replace('mode = "admittance"', f'mode = "trajectory"\n{trajectory}')
-    text = text.replace('"calibration.file" = { path = "data/calibration.toml" }', f'"calibration.bias[1:6]" = [{bias}]')
-    text = text.replace('"joint.motion" = "quintic, hold, hold, hold, hold, hold"',
-                        f'"joint.motion" = "hold"\n"joint.initial[1:6]" = {q}')
-    text = text.replace('"joint.final[1]" = 0.5235987755982988   # 30 deg\n', "")
-    text = text.replace('[instances.sensor]\ncomponent = "sensor"\nstep = "1/2900"',
-                        '[instances.sensor]\ncomponent = "sensor"\nstep = "1/2900"\n'
-                        '[instances.sensor.parameters]\n"noise.enabled" = false')
+    text = edit(edit(text, "stop = 8\n", "stop = 1\n"), 'mode = "admittance"', f'mode = "trajectory"\n{trajectory}')
+    text = edit(text, '"calibration.file" = { path = "data/calibration.toml" }', f'"calibration.bias[1:6]" = [{bias}]')
+    text = edit(text, '"joint.motion" = "quintic, hold, hold, hold, hold, hold"',
+                f'"joint.motion" = "hold"\n"joint.initial[1:6]" = {q}')
+    text = edit(text, '"joint.final[1]" = 0.5235987755982988   # 30 deg\n', "")
+    text = edit(text, '[instances.sensor]\ncomponent = "sensor"\nstep = "1/2900"',
+                '[instances.sensor]\ncomponent = "sensor"\nstep = "1/2900"\n'
+                '[instances.sensor.parameters]\n"noise.enabled" = false')
     text += ('[record]\nvariables = ["robot.wrench.sensor[1:6]", "robot.wrench.static[1:6]", '
              '"controller.wrench.dynamic[1:6]", "controller.command.pose[1:6]", "actuators.platform.pose[1:6]"]\n')
     return master.simulate(write_scenario(text))
@@ -112,6 +112,7 @@ def test_puma_on_the_emulated_base_follows_the_monolithic_reference():
         assert dc < 0.4 * peak      # sampling, filters and actuator lag: see README
 
 
+@pytest.mark.slow
 def test_full_ves_loop_critical_mass_ratio_is_beyond_the_E14_limit():
     # appendix E: 1 for a bare zero-order hold; the real loop low-passes the fed-back
     # acceleration (leg servos, filters 1-3, sensor filter) and stays stable beyond it
