@@ -5,8 +5,9 @@
     >>> result["time"][:3], result["actuators.platform.pose[3]"][:3]
 
 ``simulate`` returns a numpy structured array with ``time`` first, as fmpy does. Both raise
-``SimulationError`` or ``StopConditionMet`` when the run ends early; the partial results
-are attached to the exception as ``exc.results`` (and, for ``run``, already written).
+``SimulationError`` or ``StopConditionMet`` when the run ends early, and ``Interrupted`` (a
+``KeyboardInterrupt``) on SIGINT or SIGTERM, after every instance is freed; the partial
+results are attached to the exception as ``exc.results`` (and, for ``run``, already written).
 """
 from __future__ import annotations
 
@@ -16,6 +17,7 @@ import numpy as np
 
 from .errors import SimulationError, StopConditionMet
 from .execution import Execution, RunOutcome
+from .interrupts import Interrupted
 from .results import manifest, write_manifest, write_plots
 from .limits import DEFAULT_LIMITS, Limits
 from .resolver import ComponentResolver, default_resolver
@@ -61,6 +63,8 @@ def _status(outcome: RunOutcome) -> tuple[str, str]:
         return "ok", f"completed at t = {outcome.end_time:g} s"
     if isinstance(error, StopConditionMet):
         return "stopped", str(error)
+    if isinstance(error, Interrupted):
+        return "interrupted", str(error)
     return "failed", str(error)
 
 

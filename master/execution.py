@@ -37,6 +37,7 @@ import numpy as np
 from .algorithms import ALGORITHMS
 from .errors import InitializationError, SimulationError, StopConditionMet
 from .fmi import FmuInstance, Port, Variable
+from .interrupts import Interrupted, SignalFlag
 from .names import Ref
 from .observers import Progress, Recorder, StopConditions
 from .scenario import Scenario
@@ -70,7 +71,7 @@ class RunOutcome:
     kinds: list[str]
     data: np.ndarray            #: (rows, 1 + len(names)) float64, column 0 is time (may be a memory map)
     stats: RunStats
-    error: Exception | None = None   #: SimulationError or StopConditionMet if the run ended early
+    error: BaseException | None = None   #: SimulationError, StopConditionMet or Interrupted if it ended early
     end_time: float | None = None
 
     def structured(self) -> np.ndarray:
@@ -431,6 +432,10 @@ class Execution:
             return self._run()
 
     def _run(self) -> RunOutcome:
+        with SignalFlag() as flag:
+            return self._run_until(flag.hit)
+
+    def _run_until(self, interrupt: list) -> RunOutcome:
         sc = self.scenario
         stats = RunStats()
         wall0 = wallclock.perf_counter()
@@ -450,6 +455,8 @@ class Execution:
             except SimulationError as exc:
                 raise InitializationError(exc.instance, exc.detail, exc.time, exc.variable) from None
             stats.initialization = wallclock.perf_counter() - wall0
+            if interrupt[0]:
+                raise Interrupted(interrupt[0], self.grid.time(0))
             sinks = [spool.append] + (self.sinks(columns) if self.sinks is not None else [])
             recorder = self._recorder(sinks)
             phase = self._schedule(recorder, self._stop_conditions(recorder))
@@ -464,6 +471,8 @@ class Execution:
                         before, steps = phase(k)
                         for op in before:
                             op(k)
+                        if interrupt[0]:   # tick k is published and recorded; no step from it
+                            raise Interrupted(interrupt[0], self.grid.time(k))
                         for op in steps:
                             op(k)
                     k = end
@@ -473,7 +482,7 @@ class Execution:
                     op(k)
             finally:
                 recorder.flush()
-        except (SimulationError, StopConditionMet) as exc:
+        except (SimulationError, StopConditionMet, Interrupted) as exc:
             error = exc
         finally:
             if progress is not None:

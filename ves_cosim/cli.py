@@ -24,6 +24,8 @@ from master import api  # noqa: E402
 from master.errors import (ExitCode, InitializationError, ScenarioError, SimulationError,  # noqa: E402
                            StopConditionMet, VesError)
 
+from master.interrupts import Interrupted  # noqa: E402
+
 from .components import BuiltinComponents  # noqa: E402
 
 
@@ -39,9 +41,9 @@ def _cmd_run(args) -> int:
     progress = not args.quiet and sys.stderr.isatty()
     try:
         result = api.run(scenario, out, progress=progress, plots=not args.no_plots)
-    except (SimulationError, StopConditionMet) as exc:
+    except (SimulationError, StopConditionMet, Interrupted) as exc:
         print(f"ves-cosim: {exc}", file=sys.stderr)
-        if not isinstance(exc, InitializationError):
+        if not isinstance(exc, InitializationError) and getattr(exc, "run_result", None) is not None:
             print(f"results up to t = {exc.run_result.outcome.end_time:g} s written to {out}/", file=sys.stderr)
         return int(exc.exit_code)
     stats = result.outcome.stats
