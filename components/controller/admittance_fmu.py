@@ -24,16 +24,16 @@ class Admittance(CoreAdapter):
             "Admittance model file (TOML: [physical] M, C, K or [modal] omega, zeta, Phi); empty: report "
             "table 4.1", start=""),
         Var("admittance.form", "string", "parameter", "State space: auto, modal or physical", start="auto"),
-        *vector("initial.displacement", 6, "real", "parameter", "Initial displacement", POSE_UNITS, 0.0,
+        *vector("initial.displacement", 6, "real", "parameter", "Initial displacement of the base (reference point and small angles) in {I}", POSE_UNITS, 0.0,
                 POSE_LABELS),
-        *vector("initial.velocity", 6, "real", "parameter", "Initial rate", POSE_RATE_UNITS, 0.0, POSE_LABELS),
-        *vector("wrench", 6, "real", "input", "Wrench on the base, sampled when a step begins", WRENCH_UNITS,
+        *vector("initial.velocity", 6, "real", "parameter", "Initial rate of the base coordinates, in {I}", POSE_RATE_UNITS, 0.0, POSE_LABELS),
+        *vector("wrench", 6, "real", "input", "Wrench on the base, about its reference point, in {I}, sampled when a step begins", WRENCH_UNITS,
                 0.0, WRENCH_LABELS),
-        *vector("displacement", 6, "real", "output", "Displacement x", POSE_UNITS, labels=POSE_LABELS,
+        *vector("displacement", 6, "real", "output", "Displacement x of the base (reference point and small angles) in {I}", POSE_UNITS, labels=POSE_LABELS,
                 init_depends_on_inputs=False),
-        *vector("velocity", 6, "real", "output", "Rate xd", POSE_RATE_UNITS, labels=POSE_LABELS,
+        *vector("velocity", 6, "real", "output", "Rate xd of the base coordinates, in {I}", POSE_RATE_UNITS, labels=POSE_LABELS,
                 init_depends_on_inputs=False),
-        *vector("acceleration", 6, "real", "output", "Acceleration xdd under the held wrench", POSE_ACCEL_UNITS,
+        *vector("acceleration", 6, "real", "output", "Acceleration xdd of the base coordinates under the held wrench, in {I}", POSE_ACCEL_UNITS,
                 labels=POSE_LABELS),
     ]
 

@@ -341,14 +341,14 @@ class ControllerOutputs:
     safety_ok : bool
     safety_code : int
         :class:`~.safety.SafetyCode` value, 0 when OK.
-    wrench_sensor : ndarray, (6,)
+    wrench_measured_S : ndarray, (6,)
         Wrench in the sensor frame, C_proc (adc - bias) (report C.1), N and N m, about
         the {S} origin in {S}; from the A/D counts sampled at the previous step's start
         (every mode, calibration too). Zero without force parameters or A/D counts.
     wrench_measured : ndarray, (6,)
         Measured wrench (report C.1), N and N m, about the {P} origin in {I}; from
         the A/D counts sampled at the previous step's start. Zero when not measured.
-    wrench_static : ndarray, (6,)
+    wrench_gravity : ndarray, (6,)
         Static wrench of plates and robot (report B.4), same frame.
     wrench_dynamic : ndarray, (6,)
         measured - static, same frame: the admittance model's input.
@@ -365,9 +365,9 @@ class ControllerOutputs:
     command_twist_dot: np.ndarray
     safety_ok: bool
     safety_code: int
-    wrench_sensor: np.ndarray = field(default_factory=lambda: _ZERO6)
+    wrench_measured_S: np.ndarray = field(default_factory=lambda: _ZERO6)
     wrench_measured: np.ndarray = field(default_factory=lambda: _ZERO6)
-    wrench_static: np.ndarray = field(default_factory=lambda: _ZERO6)
+    wrench_gravity: np.ndarray = field(default_factory=lambda: _ZERO6)
     wrench_dynamic: np.ndarray = field(default_factory=lambda: _ZERO6)
     calibration_mean: np.ndarray = field(default_factory=lambda: _ZERO6)
     calibration_std: np.ndarray = field(default_factory=lambda: _ZERO6)
@@ -403,7 +403,7 @@ class ControllerState:
         Admittance model state at t_n (admittance mode).
     calibration : CalibrationState or None
         Samples collected so far and the result (calibration mode).
-    wrench_sensor, wrench_measured, wrench_static, wrench_dynamic : ndarray, (6,)
+    wrench_measured_S, wrench_measured, wrench_gravity, wrench_dynamic : ndarray, (6,)
         Wrenches computed by the step that produced this state.
     """
 
@@ -420,9 +420,9 @@ class ControllerState:
     details: tuple[str, ...] = ()
     model: adm.AdmittanceState | None = None
     calibration: cal.CalibrationState | None = None
-    wrench_sensor: np.ndarray = field(default_factory=lambda: _ZERO6)
+    wrench_measured_S: np.ndarray = field(default_factory=lambda: _ZERO6)
     wrench_measured: np.ndarray = field(default_factory=lambda: _ZERO6)
-    wrench_static: np.ndarray = field(default_factory=lambda: _ZERO6)
+    wrench_gravity: np.ndarray = field(default_factory=lambda: _ZERO6)
     wrench_dynamic: np.ndarray = field(default_factory=lambda: _ZERO6)
 
 
@@ -462,7 +462,7 @@ def initial_state(params: ControllerParams,
     wrenches = {}
     if params.force is not None and inputs.adc_counts is not None:
         W_S = _sensor_wrench(params, inputs)
-        wrenches["wrench_sensor"] = W_S
+        wrenches["wrench_measured_S"] = W_S
         if params.measures_wrench:
             wrenches.update(_wrenches(params, state, inputs, W_S))
     if wrenches:
@@ -532,9 +532,9 @@ def outputs(state: ControllerState) -> ControllerOutputs:
         command_twist_dot=read_only(state.command_twist_dot),
         safety_ok=not state.tripped,
         safety_code=int(state.code),
-        wrench_sensor=read_only(state.wrench_sensor),
+        wrench_measured_S=read_only(state.wrench_measured_S),
         wrench_measured=read_only(state.wrench_measured),
-        wrench_static=read_only(state.wrench_static),
+        wrench_gravity=read_only(state.wrench_gravity),
         wrench_dynamic=read_only(state.wrench_dynamic),
         calibration_mean=_ZERO6 if result is None else read_only(result.bias_counts),
         calibration_std=_ZERO6 if result is None else read_only(result.std_counts),
@@ -559,7 +559,7 @@ def _wrenches(params: ControllerParams, state: ControllerState, inputs: Controll
     pose = state.command_pose
     measured = fm.wrench_P_to_I(fm.wrench_S_to_P(params.force, W_S), pose)
     static = static_wrench(params.gravity, inputs.q, pose)
-    return dict(wrench_measured=read_only(measured), wrench_static=read_only(static),
+    return dict(wrench_measured=read_only(measured), wrench_gravity=read_only(static),
                 wrench_dynamic=read_only(measured - static))
 
 
@@ -604,7 +604,7 @@ def step(params: ControllerParams, state: ControllerState, inputs: ControllerInp
     W_dyn = None
     if params.force is not None and inputs.adc_counts is not None:
         W_S = _sensor_wrench(params, inputs)
-        common["wrench_sensor"] = W_S
+        common["wrench_measured_S"] = W_S
         if params.measures_wrench:
             common.update(_wrenches(params, state, inputs, W_S))
             W_dyn = common["wrench_dynamic"]

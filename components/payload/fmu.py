@@ -24,9 +24,9 @@ class Payload(CoreAdapter):
                 XYZ_LABELS),
         *vector("inertia", 6, "real", "parameter", "Inertia about the centre of mass", "kg.m2", 0.0,
                 INERTIA_LABELS),
-        *vector("acceleration", 6, "real", "input", "Base acceleration (a, alpha) at the reference point",
+        *vector("acceleration", 6, "real", "input", "Base acceleration (a, alpha) of the reference point, in {I}",
                 TWIST_DOT_UNITS, 0.0, TWIST_DOT_LABELS),
-        *vector("wrench", 6, "real", "output", "Wrench the payload exerts on the base, about the reference point, "
+        *vector("wrench", 6, "real", "output", "Wrench the payload exerts on the base, about the reference point, in {I}, "
                 "from the acceleration sampled when the last step began (zero before the first step)",
                 WRENCH_UNITS, labels=WRENCH_LABELS, init_depends_on_inputs=False),
     ]

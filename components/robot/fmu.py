@@ -65,7 +65,7 @@ class Robot(CoreAdapter):
                 TWIST_DOT_UNITS, 0.0, TWIST_DOT_LABELS),
         *_wrench("wrench.sensor", "Wrench of the robot and the plates on the sensor load cells, about the "
                                   "{S} origin, in {S}"),
-        *_wrench("wrench.base", "Wrench of the robot on its mounting flange, about and in the robot base frame"),
+        *_wrench("wrench.base", "Wrench of the robot on its mounting flange, about the flange origin, in {F} (the robot base frame)"),
         *_wrench("wrench.static", "Gravity-only wrench on the sensor (robot and plates at rest), about the "
                                   "{S} origin, in {S}"),
         *vector("q", MAX_JOINTS, "real", "output", "Joint angle", "rad", labels=_JOINTS),

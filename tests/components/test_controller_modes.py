@@ -114,7 +114,7 @@ def test_constant_dynamic_wrench_commands_the_closed_form_step_response():
     # outputs from t_1 on carry the wrenches measured at the previous sample
     for o in outs[1:]:
         np.testing.assert_allclose(o.wrench_dynamic, W_DYN, rtol=0, atol=1e-9 * 400)
-        np.testing.assert_allclose(o.wrench_measured - o.wrench_static, o.wrench_dynamic, atol=1e-12)
+        np.testing.assert_allclose(o.wrench_measured - o.wrench_gravity, o.wrench_dynamic, atol=1e-12)
     assert np.all(outs[0].wrench_measured == 0)
     # and the legs are the inverse kinematics of the commanded pose (trajectory path)
     for o in outs[::50]:
@@ -194,7 +194,7 @@ def test_calibration_then_collection_then_admittance():
     for o in outs[1:]:
         np.testing.assert_array_equal(o.command_pose, tilt)
         np.testing.assert_allclose(o.wrench_dynamic, load, atol=1e-9 * 200)
-        np.testing.assert_allclose(o.wrench_static, gc.static_wrench(GRAV, Q_PUMA, tilt), atol=1e-12)
+        np.testing.assert_allclose(o.wrench_gravity, gc.static_wrench(GRAV, Q_PUMA, tilt), atol=1e-12)
         assert not o.calibration_done
     # 3. admittance with that calibration: the biased channels read zero dynamic wrench
     pa = admittance_params(force=force)
@@ -229,9 +229,9 @@ def test_wrench_sensor_is_c_proc_times_the_unbiased_counts_in_every_mode():
     for p in (admittance_params(), ControllerParams(mode="calibration", force=FORCE),
               ControllerParams(force=FORCE, gravity=GRAV)):
         s0, o0 = initial_state(p, inp)
-        np.testing.assert_allclose(o0.wrench_sensor, W_S, rtol=0, atol=tol, err_msg=p.mode)
+        np.testing.assert_allclose(o0.wrench_measured_S, W_S, rtol=0, atol=tol, err_msg=p.mode)
         _, o1 = step(p, s0, inp, p.period_s)
-        np.testing.assert_allclose(o1.wrench_sensor, W_S, rtol=0, atol=tol, err_msg=p.mode)
+        np.testing.assert_allclose(o1.wrench_measured_S, W_S, rtol=0, atol=tol, err_msg=p.mode)
     # the measured wrench is that wrench about the {P} origin, in {I} (at home R = I)
     _, o = initial_state(admittance_params(), inp)
     F_P = MOUNT.R_PS @ W_S[:3]
@@ -239,7 +239,7 @@ def test_wrench_sensor_is_c_proc_times_the_unbiased_counts_in_every_mode():
     np.testing.assert_allclose(o.wrench_measured, np.concatenate([F_P, M_P]), rtol=0, atol=tol)
     # without force parameters nothing is measured
     _, o = initial_state(ControllerParams(), inp)
-    assert not np.any(o.wrench_sensor) and not np.any(o.wrench_measured)
+    assert not np.any(o.wrench_measured_S) and not np.any(o.wrench_measured)
 
 
 def test_admittance_trip_holds_the_last_safe_pose_and_freezes_the_model():

@@ -45,7 +45,7 @@ def test_calibration_reproduces_the_committed_file_and_finds_the_bias(tmp_path):
 
 def test_unloaded_sensor_noise_is_within_report_4_1_1():
     r = master.simulate(ROOT / "scenarios" / "sensor_noise.toml")
-    peaks = [np.max(np.abs(r[f"controller.wrench.sensor[{i}]"])) for i in range(1, 7)]
+    peaks = [np.max(np.abs(r[f"controller.wrench.measured_S[{i}]"])) for i in range(1, 7)]
     assert peaks[0] < 1.0 and peaks[1] < 1.0 and peaks[2] < 3.0
     assert max(peaks[3:]) < 1.0
     assert min(peaks) > 0.1  # there is noise of the report's size, not silence
