@@ -53,6 +53,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..modal import ModalModel, augmented_mass
 from ..vec3 import as_tuple, as_tuple33, cross, mat_vec
 
 #: Tolerance on negative eigenvalues of the robot's spatial inertia (relative to its
@@ -150,25 +151,17 @@ class PlantParams:
 
     def __post_init__(self):
         omega = np.array(self.omega, dtype=float).reshape(-1)
-        zeta = np.broadcast_to(np.asarray(self.zeta, dtype=float), omega.shape).copy()
-        phi = np.array(self.phi, dtype=float)
-        n = omega.shape[0]
-        if n < 1 or phi.shape != (6, n):
-            raise ValueError(f"need n >= 1 modes and Phi of shape (6, n); got {n} frequencies and Phi {phi.shape}")
-        if not (np.all(np.isfinite(omega)) and np.all(omega > 0.0)):
-            raise ValueError("natural frequencies must be positive and finite")
-        if not (np.all(np.isfinite(zeta)) and np.all((zeta >= 0.0) & (zeta < 1.0))):
-            raise ValueError("damping ratios must lie in [0, 1)")
-        if not np.all(np.isfinite(phi)):
-            raise ValueError("mode shapes must be finite")
+        zeta = np.broadcast_to(np.asarray(self.zeta, dtype=float), omega.shape)
+        modes = ModalModel(omega, zeta, self.phi)    # validates (components/modal)
+        if not (np.all(modes.omega > 0.0) and np.all(modes.zeta < 1.0)):
+            raise ValueError("the plant's modes need positive frequencies and damping ratios in [0, 1)")
         if int(self.mass_update_interval) < 1:
             raise ValueError(f"mass_update_interval must be >= 1, got {self.mass_update_interval}")
-        for name, a in (("omega", omega), ("zeta", zeta), ("phi", phi)):
-            a.setflags(write=False)
+        for name, a in (("omega", modes.omega), ("zeta", modes.zeta), ("phi", modes.Phi)):
             object.__setattr__(self, name, a)
         object.__setattr__(self, "mass_update_interval", int(self.mass_update_interval))
-        object.__setattr__(self, "_d", 2.0 * zeta * omega)
-        object.__setattr__(self, "_k", omega * omega)
+        object.__setattr__(self, "_d", modes.damping)
+        object.__setattr__(self, "_k", modes.stiffness)
 
     @property
     def n_modes(self) -> int:
@@ -225,8 +218,7 @@ def added_mass_factor(params: PlantParams, inputs: PlantInputs) -> np.ndarray:
 
 def added_mass(params: PlantParams, inputs: PlantInputs) -> np.ndarray:
     """A = I + Phi^T M_E Phi, dense (n x n): for tests and the reference only."""
-    M_E = spatial_inertia(inputs.mass, inputs.com, inputs.inertia)
-    return np.eye(params.n_modes) + params.phi.T @ M_E @ params.phi
+    return augmented_mass(params.phi, spatial_inertia(inputs.mass, inputs.com, inputs.inertia))
 
 
 def _solve(diag: np.ndarray, U: np.ndarray, r: np.ndarray) -> np.ndarray:
