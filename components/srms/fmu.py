@@ -25,7 +25,7 @@ import numpy as np
 
 from ..fmu_adapter import TWIST_DOT_UNITS, TWIST_UNITS, Var, VesAdapter, WRENCH_LABELS, WRENCH_UNITS, vector
 from . import plant
-from .modal_data import load_modal_data
+from .modal_data import load_modal_data, select_modes
 
 #: Modal coordinates the FMU carries (fixed at build time, like the robot's seven joints).
 MAX_MODES = 150
@@ -101,17 +101,8 @@ class Srms(VesAdapter):
                 raise ValueError(f"configuration {name!r} is not built in; choose one of {', '.join(BUILT_IN)} "
                                  "or give modal.file")
             data = BUILT_IN[name]
-        n = self.integer("modes") or data.n_modes
-        f_max = self.scalar("max_frequency")
-        if f_max > 0:
-            n = min(n, int(np.count_nonzero(data.frequencies_hz <= f_max)))
-            if n == 0:
-                raise ValueError(f"max_frequency = {f_max} Hz keeps no mode (the first is "
-                                 f"{data.frequencies_hz[0]:.4g} Hz)")
-        if not 1 <= n <= min(data.n_modes, MAX_MODES):
-            raise ValueError(f"modes = {n}: the modal data has {data.n_modes} modes and this FMU carries at most "
-                             f"{MAX_MODES}; choose 1..{min(data.n_modes, MAX_MODES)} (0: all)")
-        data = data.truncated(n)
+        data = select_modes(data, self.integer("modes"), self.scalar("max_frequency"), MAX_MODES)
+        n = data.n_modes
         zeta = self.scalar("damping")
         return data.omega_rad_s, (data.damping_ratio if zeta < 0 else np.full(n, zeta)), data.phi
 

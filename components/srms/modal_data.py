@@ -139,6 +139,31 @@ class ModalData:
                        phi=_frozen(self.phi[:, :n_modes]), full_model=full)
 
 
+def select_modes(data: ModalData, modes: int = 0, max_frequency_hz: float = 0.0,
+                 max_modes: int | None = None) -> ModalData:
+    """The modes a model keeps: the first ``modes`` (0: all), then only those at or below
+    ``max_frequency_hz`` (0: no limit). The srms FMU and the VES controller's emulation
+    take the same rule, so both see the same modes for the same settings.
+
+    Raises
+    ------
+    ValueError
+        No mode left, or more than ``max_modes``.
+    """
+    n = int(modes) or data.n_modes
+    if max_frequency_hz > 0:
+        n = min(n, int(np.count_nonzero(data.frequencies_hz <= max_frequency_hz)))
+        if n == 0:
+            raise ValueError(f"max_frequency = {max_frequency_hz} Hz keeps no mode (the first is "
+                             f"{data.frequencies_hz[0]:.4g} Hz)")
+    limit = data.n_modes if max_modes is None else min(data.n_modes, max_modes)
+    if not 1 <= n <= limit:
+        raise ValueError(f"modes = {n}: the modal data has {data.n_modes} modes"
+                         + (f" and at most {max_modes} are carried" if max_modes is not None else "")
+                         + f"; choose 1..{limit} (0: all)")
+    return data.truncated(n)
+
+
 def make_modal_data(configuration, frequencies_hz, damping_ratio, phi, ee_position_m,
                     ee_rotation, **kwargs) -> ModalData:
     """A ``ModalData`` with read-only arrays; a scalar damping ratio applies to all modes.

@@ -54,7 +54,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..modal import ModalModel, augmented_mass
-from ..vec3 import as_tuple, as_tuple33, cross, mat_vec
+from ..rigid_body import cross_matrix, inertia_tensor, spatial_inertia
+from ..rigid_body import velocity_wrench as rigid_velocity_wrench
+
+__all__ = ["PlantParams", "PlantInputs", "PlantState", "PlantOutputs", "MassPropertiesError", "initial_state",
+           "step", "added_mass", "added_mass_factor", "velocity_wrench", "check_mass_properties",
+           "cross_matrix", "inertia_tensor", "spatial_inertia"]
 
 #: Tolerance on negative eigenvalues of the robot's spatial inertia (relative to its
 #: largest): below it they are round-off and set to zero; beyond it the inertia is refused.
@@ -63,31 +68,6 @@ PSD_TOLERANCE = 1e-10
 
 class MassPropertiesError(ValueError):
     """Mass properties no rigid body can have (negative mass, inertia not PSD)."""
-
-
-def cross_matrix(v) -> np.ndarray:
-    """[v x], report eq (3.10): ``cross_matrix(v) @ w == np.cross(v, w)``."""
-    x, y, z = (float(a) for a in v)
-    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
-
-
-def inertia_tensor(inertia6) -> np.ndarray:
-    """(Ixx, Iyy, Izz, Ixy, Ixz, Iyz) -> the symmetric 3 x 3 tensor (tensor elements)."""
-    ixx, iyy, izz, ixy, ixz, iyz = (float(a) for a in inertia6)
-    return np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
-
-
-def spatial_inertia(mass: float, com, inertia6) -> np.ndarray:
-    """M_E, the 6 x 6 spatial inertia about the {E} origin of a rigid body of ``mass``
-    [kg] with centre of mass ``com`` [m] (in {E}) and ``inertia6`` [kg m^2] about it."""
-    m = float(mass)
-    C = cross_matrix(com)
-    M = np.empty((6, 6))
-    M[:3, :3] = m * np.eye(3)
-    M[:3, 3:] = -m * C
-    M[3:, :3] = m * C
-    M[3:, 3:] = inertia_tensor(inertia6) - m * C @ C
-    return M
 
 
 def inertia_factor(M_E: np.ndarray) -> np.ndarray:
@@ -265,19 +245,11 @@ class _Solvers:
 
 def velocity_wrench(params: PlantParams, inputs: PlantInputs, eta_dot: np.ndarray) -> tuple:
     """b(omega), the velocity-product wrench of the rigid robot (forces, then moments
-    about E), six floats (3-vector arithmetic on tuples: numpy's overhead would dominate)."""
+    about E), with omega = Phi_l eta' (:func:`..rigid_body.velocity_wrench`)."""
     if not params.velocity_terms:
         return (0.0,) * 6
-    w = as_tuple(params.phi[3:] @ eta_dot)
-    c = as_tuple(inputs.com)
-    m = float(inputs.mass)
-    wwc = cross(w, cross(w, c))
-    force = (m * wwc[0], m * wwc[1], m * wwc[2])
-    moment = cross(c, force)
-    if params.gyroscopic:
-        g = cross(w, mat_vec(as_tuple33(inertia_tensor(inputs.inertia)), w))
-        moment = (moment[0] + g[0], moment[1] + g[1], moment[2] + g[2])
-    return force + moment
+    return rigid_velocity_wrench(inputs.mass, inputs.com, inertia_tensor(inputs.inertia), params.phi[3:] @ eta_dot,
+                                 params.gyroscopic)
 
 
 def _forcing(params: PlantParams, inputs: PlantInputs, eta_dot: np.ndarray) -> np.ndarray:
