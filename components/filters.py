@@ -109,6 +109,14 @@ def discretize(design: FilterDesign, dt: float) -> DiscreteFilter:
     return _zoh(signal.tf2ss(*analog_ba(design)), dt)
 
 
+def discretize_transfer_function(num, den, dt: float) -> DiscreteFilter:
+    """Discretize the analog transfer function num(s)/den(s) (polynomial coefficients,
+    highest power first) with a zero-order hold at ``dt`` [s]."""
+    if not (np.isfinite(dt) and dt > 0.0):
+        raise ValueError(f"sample period must be positive and finite, got {dt!r}")
+    return _zoh(signal.tf2ss(np.asarray(num, float), np.asarray(den, float)), dt)
+
+
 def analog_cascade_ss(designs) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Analog state space (A, B, C, D) of the designs connected in series, first to last."""
     designs = tuple(designs)

@@ -103,6 +103,7 @@ from . import admittance as adm
 from . import calibration as cal
 from . import force as fm
 from . import legs
+from .emulation import plates_compensation, plates_rigid_body
 from .gravity import GravityParams, static_wrench
 from .safety import (
     SafetyCode,
@@ -198,6 +199,12 @@ class ControllerParams:
         Samples per channel of the calibration routine (report 2.3: 100).
     calibration_note : str
         Note stored with the calibration result.
+    compensate_plates : bool
+        Add the plates' inertial wrench under the commanded motion back to the dynamic
+        wrench (:func:`.emulation.plates_compensation`).
+    plates_response : DiscreteFilter or None
+        The compensation applies the plates' inertia to the commanded acceleration through
+        this filter (:func:`.emulation.platform_response`, at ``period_s``).
     admittance : AdmittanceParams or None
         Derived (not an argument): the model discretised at ``period_s``.
     """
@@ -232,7 +239,14 @@ class ControllerParams:
     calibration_samples: int = cal.CALIBRATION_SAMPLES
     # free text for the calibration file
     calibration_note: str = ""
+    # beyond the report: add back the inertial wrench of the plates above the load cells,
+    # which the sensor feels and gravity compensation leaves in (.emulation); off as on the hardware
+    compensate_plates: bool = False
+    # how the acceleration the sensor feels follows the command (.emulation.platform_response);
+    # required with compensate_plates
+    plates_response: object | None = None
     admittance: adm.AdmittanceParams | None = field(default=None, init=False)
+    _plates: tuple | None = field(default=None, init=False, repr=False)
 
     def __post_init__(self):
         if self.mode not in MODES:
@@ -279,6 +293,10 @@ class ControllerParams:
         if self.force is not None and not _same_mounting(self.force, self.gravity):
             raise ValueError("force measurement and gravity compensation use different mountings "
                              "(sensor frame); both must come from the same mounting file")
+        if self.compensate_plates:
+            if self.plates_response is None:
+                raise ValueError("compensate_plates needs plates_response (emulation.platform_response)")
+            object.__setattr__(self, "_plates", plates_rigid_body(self.gravity.mounting))
 
     @property
     def measures_wrench(self) -> bool:
@@ -424,6 +442,15 @@ class ControllerState:
     wrench_measured: np.ndarray = field(default_factory=lambda: _ZERO6)
     wrench_gravity: np.ndarray = field(default_factory=lambda: _ZERO6)
     wrench_dynamic: np.ndarray = field(default_factory=lambda: _ZERO6)
+    #: the plates' compensation filter, one column per coordinate (n_states, 6)
+    plates_filter: np.ndarray | None = None
+
+
+def _plates_at_rest(params: "ControllerParams") -> np.ndarray | None:
+    """The plates' compensation filter at rest: the platform is still when the run starts."""
+    if params._plates is None:
+        return None
+    return read_only(np.zeros((params.plates_response.n_states, 6)))
 
 
 def _held(pose) -> TrajectorySample:
@@ -495,6 +522,7 @@ def _initial_command(params: ControllerParams) -> ControllerState:
             command_twist_dot=read_only(sample.twist_dot),
             model=model,
             calibration=calib,
+            plates_filter=_plates_at_rest(params),
         )
     home = pose_quantities(geom, geom.home_pose)
     return ControllerState(
@@ -510,6 +538,7 @@ def _initial_command(params: ControllerParams) -> ControllerState:
         details=res.details,
         model=model,
         calibration=calib,
+        plates_filter=_plates_at_rest(params),
     )
 
 
@@ -559,8 +588,12 @@ def _wrenches(params: ControllerParams, state: ControllerState, inputs: Controll
     pose = state.command_pose
     measured = fm.wrench_P_to_I(fm.wrench_S_to_P(params.force, W_S), pose)
     static = static_wrench(params.gravity, inputs.q, pose)
+    dynamic = measured - static
+    if params._plates is not None:
+        felt = (params.plates_response.C @ state.plates_filter)[0]     # the acceleration felt at t_n
+        dynamic = dynamic + plates_compensation(params._plates, pose, state.command_twist, felt)
     return dict(wrench_measured=read_only(measured), wrench_gravity=read_only(static),
-                wrench_dynamic=read_only(measured - static))
+                wrench_dynamic=read_only(dynamic))
 
 
 def step(params: ControllerParams, state: ControllerState, inputs: ControllerInputs,
@@ -639,6 +672,9 @@ def step(params: ControllerParams, state: ControllerState, inputs: ControllerInp
         ),
         params.period_s,
     )
+    if params._plates is not None:   # the command in force over [t_n, t_n+1) drives the estimate
+        common["plates_filter"] = read_only(params.plates_response.A @ state.plates_filter
+                                            + params.plates_response.B * state.command_twist_dot)
     if res.ok:
         new = replace(
             state,

@@ -52,8 +52,16 @@ class Controller(CoreAdapter):
                 "Initial pose relative to the geometry's home pose (admittance: the initial displacement)",
                 POSE_UNITS, 0.0, POSE_LABELS),
         Var("admittance.file", "string", "parameter",
-            "Admittance model file (TOML: [physical] M, C, K or [modal] omega, zeta, Phi; report C.2-C.7); "
-            "empty: report table 4.1", start=""),
+            "Admittance model file (TOML: [physical] M, C, K or [modal] omega, zeta, Phi; report C.2-C.7), or a "
+            "modal data file of an emulated structure at the robot's flange (the srms FMU's); empty: report "
+            "table 4.1", start=""),
+        Var("admittance.modes", "integer", "parameter",
+            "Modal data file: modes kept, lowest first (0: all; the srms FMU's rule)", start=0),
+        Var("admittance.max_frequency", "real", "parameter",
+            "Modal data file: keep only the modes at or below this frequency (0: no limit)", "Hz", 0.0),
+        Var("compensate.plates", "boolean", "parameter",
+            "Add the inertial wrench of the plates above the load cells, under the commanded motion, back to "
+            "the dynamic wrench (beyond the report; the hardware does not)", start=False),
         Var("admittance.form", "string", "parameter",
             "State space of the admittance model: auto, modal or physical", start="auto"),
         *vector("admittance.initial_velocity", 6, "real", "parameter",
@@ -180,7 +188,9 @@ class Controller(CoreAdapter):
             leg_kp=self.scalar("leg.kp"), leg_speed_limit_m_s=given("safety.leg_speed_limit"),
             position_error_limit_m=given("safety.position_error_limit"),
             piston_area_m2=given("safety.piston_area"), rated_flow_m3_s=given("safety.rated_flow"),
-            actuator_margin_m=self.scalar("safety.actuator_margin"))
+            actuator_margin_m=self.scalar("safety.actuator_margin"), admittance_modes=self.integer("admittance.modes"),
+            admittance_max_frequency_hz=self.scalar("admittance.max_frequency"),
+            compensate_plates=self.boolean("compensate.plates"))
 
     def inputs(self, t: float) -> core.ControllerInputs:
         n_joints = self.params.gravity.n_joints

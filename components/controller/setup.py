@@ -18,13 +18,13 @@ import dataclasses
 
 import numpy as np
 
-from ..actuators.servo import ServoParams
+from ..actuators.servo import ServoParams, loop_gain_per_s
 from ..environment import GRAVITY_M_S2
 from ..robot.model import load_robot
 from ..sensor import core as sensor_core
 from ..stewart.kinematics import inverse_kinematics
 from ..stewart.mounting import load_mounting
-from . import admittance, calibration, core, force, legs
+from . import admittance, calibration, core, emulation, force, legs
 from .gravity import GravityParams
 from .safety import ACTUATOR_MARGIN_M, derive_limits
 from .trajectory import TrajectoryParams
@@ -32,7 +32,8 @@ from .trajectory import TrajectoryParams
 __all__ = ["DEFAULT_LEG_KP", "DEFAULT_MOUNTING", "DEFAULT_S_PROC", "home_leg_counts", "controller_params"]
 
 #: S_proc of the built-in sensor file (components/sensor/sensor.toml), counts per N, N m.
-DEFAULT_S_PROC = sensor_core.s_proc(sensor_core.load_sensor_params())
+DEFAULT_SENSOR = sensor_core.load_sensor_params()
+DEFAULT_S_PROC = sensor_core.s_proc(DEFAULT_SENSOR)
 #: The built-in mounting file (components/stewart/mounting.toml).
 DEFAULT_MOUNTING = load_mounting()
 #: Kp of the leg loops the controller commands by default: the actuators' own default
@@ -61,7 +62,9 @@ def controller_params(*, geometry, period_s: float, mode: str = "trajectory",
                       leg_speed_limit_m_s: float | None = None,
                       position_error_limit_m: float | None = None,
                       piston_area_m2: float | None = None, rated_flow_m3_s: float | None = None,
-                      actuator_margin_m: float = ACTUATOR_MARGIN_M) -> core.ControllerParams:
+                      actuator_margin_m: float = ACTUATOR_MARGIN_M, admittance_modes: int = 0,
+                      admittance_max_frequency_hz: float = 0.0,
+                      compensate_plates: bool = False) -> core.ControllerParams:
     """The controller's parameters from plain values and data-file paths.
 
     Parameters
@@ -78,7 +81,17 @@ def controller_params(*, geometry, period_s: float, mode: str = "trajectory",
         Initial pose relative to the home pose, m and rad (admittance: the initial
         displacement).
     admittance_file : str
-        Admittance model file; empty: report table 4.1 (:data:`.admittance.DEFAULT_MODEL`).
+        Admittance model file, or a modal data file of an emulated structure (the srms
+        FMU's, :mod:`.emulation`: its modes at the robot's flange, moved to {P}); empty:
+        report table 4.1 (:data:`.admittance.DEFAULT_MODEL`).
+    admittance_modes, admittance_max_frequency_hz : int, float
+        For a modal data file, the modes kept (the srms FMU's ``modes`` and
+        ``max_frequency``: the same rule).
+    compensate_plates : bool
+        Add the plates' inertial wrench back to the dynamic wrench (:mod:`.emulation`),
+        with the platform's response modelled from the leg loops of gain ``leg_kp``
+        (the mean of the extending and retracting loop gains), filter 1 and the sensor's
+        filter.
     admittance_form : str
         "auto", "modal" or "physical" (:func:`.admittance.discretize`).
     admittance_initial_velocity : array_like, (6,)
@@ -124,7 +137,15 @@ def controller_params(*, geometry, period_s: float, mode: str = "trajectory",
             else calibration_bias)
     gravity_params = GravityParams(robot=load_robot(robot) if robot else None, mounting=mounting,
                                    gravity_I=[0.0, 0.0, -GRAVITY_M_S2 if gravity else 0.0])
-    model = admittance.load_admittance_model(admittance_file) if admittance_file else admittance.DEFAULT_MODEL
+    if admittance_file and emulation.is_modal_data_file(admittance_file):
+        omega, zeta, Phi = emulation.emulated_modes(admittance_file, mounting.flange_origin_P, admittance_modes,
+                                                    admittance_max_frequency_hz)
+        model = admittance.modal_model(omega, zeta, Phi, source=str(admittance_file),
+                                       description="modes of an emulated structure at the robot's flange, at {P}")
+    elif admittance_file:
+        model = admittance.load_admittance_model(admittance_file)
+    else:
+        model = admittance.DEFAULT_MODEL
     return core.ControllerParams(
         geometry=geometry, period_s=period_s, trajectory=trajectory, safety=safety,
         round_commands=round_commands, mode=mode,
@@ -132,4 +153,16 @@ def controller_params(*, geometry, period_s: float, mode: str = "trajectory",
         admittance_model=model, admittance_xd0=admittance_initial_velocity,
         admittance_form=admittance_form,
         force=force.force_params(mounting=mounting, bias_counts=bias, S_proc=s_proc),
-        gravity=gravity_params, calibration_samples=calibration_samples)
+        gravity=gravity_params, calibration_samples=calibration_samples, compensate_plates=compensate_plates,
+        plates_response=_platform_response(geometry, leg_kp, period_s, sensor_file) if compensate_plates else None)
+
+
+def _platform_response(geometry, leg_kp: float, period_s: float, sensor_file: str):
+    """The model of how the platform and the sensor follow a commanded acceleration
+    (:func:`.emulation.platform_response`) from the default leg loops at ``leg_kp``."""
+    servo = ServoParams.from_geometry(geometry, kp=leg_kp)
+    gain = 0.5 * (loop_gain_per_s(servo, "extend") + loop_gain_per_s(servo, "retract"))
+    reference = next(f for f in servo.filters if f.location == "reference")
+    sensor = sensor_core.load_sensor_params(sensor_file) if sensor_file else DEFAULT_SENSOR
+    return emulation.platform_response(period_s, gain, servo.valve_tau_s, reference.cutoff_rad_s,
+                                       sensor.filter_design.cutoff_rad_s / (2 * np.pi))

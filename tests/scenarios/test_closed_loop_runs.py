@@ -119,3 +119,32 @@ def test_full_ves_loop_critical_mass_ratio_is_beyond_the_E14_limit():
     analysis = load_analysis("critical_mass")
     assert not analysis.response(1.5 * analysis.BASE_MASS, 4.0)["diverged"]
     assert analysis.response(2.5 * analysis.BASE_MASS, 4.0)["diverged"]
+
+
+@pytest.mark.slow
+def test_with_the_plates_compensated_the_admittance_run_follows_the_free_response(tmp_path):
+    """Table 4.1's mass-spring-damper released from its offset (report 4.2.2), gravity off,
+    the plates' inertia compensated (controller/emulation.py): the commanded pose follows
+    the closed-form free response within 2 % of the initial offset in every coordinate
+    (without compensation it departs by 3.5-5 % in x, y, z)."""
+    from components.controller import admittance
+    text = (ROOT / "scenarios" / "admittance_msd.toml").read_text()
+    text = edit(text, "stop = 8\n", "stop = 4\n")
+    text = edit(text, 'robot = "none"\n\n[instances.actuators]',
+                'robot = "none"\ngravity = false\n"compensate.plates" = true\n\n[instances.actuators]')
+    text = edit(text, '[instances.robot.parameters]\nrobot = "none"', '[instances.robot.parameters]\nrobot = "none"\ngravity = false')
+    (tmp_path / "data").mkdir()
+    (tmp_path / "data" / "calibration.toml").write_bytes((ROOT / "scenarios" / "data" / "calibration.toml").read_bytes())
+    path = tmp_path / "plates_compensated.toml"
+    path.write_text(text)
+    r = master.simulate(path)
+    m = admittance.DEFAULT_MODEL
+    M, C, K = np.diag(m.M), np.diag(m.C), np.diag(m.K)
+    wn, z = np.sqrt(K / M), C / (2 * np.sqrt(K * M))
+    wd = wn * np.sqrt(1 - z**2)
+    x0 = np.array([0.05] * 3 + [np.radians(3.0)] * 3)
+    t = r["time"][:, None]
+    free = x0 * np.exp(-z * wn * t) * (np.cos(wd * t) + z / np.sqrt(1 - z**2) * np.sin(wd * t))
+    cmd = np.column_stack([r[f"controller.command.pose[{i}]"] for i in range(1, 7)]) - np.array([0, 0, 1.0, 0, 0, 0])
+    error = np.abs(cmd - free).max(axis=0) / x0
+    assert np.all(error < 0.02), error

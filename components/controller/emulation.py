@@ -1,0 +1,93 @@
+"""What the VES emulates: a structure given by its modes at the robot's flange (the SRMS's
+end effector, report ch. 3 and 4.3), as the controller's admittance about the {P} origin,
+and the compensation of the plates the sensor carries.
+
+**Moving the modes to {P}.** A modal data file (:mod:`..srms.modal_data`) gives the mode
+shapes at the emulated point {E}, the end-effector point where the robot's flange sits.
+On the VES the robot's flange {F} is the emulated point: {F} sits at ``flange_origin_P``
+in {P}, with axes parallel to {P} (mounting file), and at home {P} is parallel to {I}, so
+{E} = {F} with the axes of {P}. The controller's admittance works with the displacement
+of the {P} origin and the small rotation, in {I} (report C.2-C.7). The platform and the
+flange move as one rigid body, so for a small motion of the flange (u_F, theta)
+
+    theta_P = theta,   u_P = u_F + theta x (p_P - p_F) = u_F + [r x] theta,
+
+with r the flange origin in {P}: ``Phi_P = [[1, [r x]], [0, 1]] Phi_E``. The wrench moves
+the other way (:func:`..frames.shift_wrench`), and the generalised force is the same in
+both: ``Phi_P^T W_P = Phi_E^T W_F`` (virtual work), so the modal admittance about {P} is
+the structure's at the flange.
+
+**The plates.** The sensor reads the wrench of everything above its load cells: the
+robot, the adapter plate and the sensor top plate (report C, Force Measurement). The
+structure emulated carries only the robot, so the plates' inertial reaction is an error
+of the emulation that gravity compensation does not remove (it removes weight only).
+:func:`plates_compensation` is the plates' inertial wrench, which the controller adds back
+to the dynamic wrench when ``compensate_plates`` is on. The controller measures no
+acceleration; it applies the plates' inertia to the commanded acceleration passed through
+a model of how the platform, and then the sensor, follow it (:func:`platform_response`).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..datafile import read_toml
+from ..filters import DiscreteFilter, discretize_transfer_function
+from ..frames import rotation_xyz
+from ..rigid_body import combined, cross_matrix, spatial_inertia, velocity_wrench
+from ..srms.modal_data import FORMAT as MODAL_FORMAT
+from ..srms.modal_data import load_modal_data, select_modes
+
+
+def platform_response(period_s: float, loop_gain_per_s: float, valve_tau_s: float,
+                      filter_cutoff_rad_s: float, sensor_cutoff_hz: float) -> DiscreteFilter:
+    """How the acceleration the sensor feels follows the commanded one, per coordinate:
+    the leg loop K_L / (tau s^2 + s + K_L) (report 2.4, eq (2.17); linearised, one loop
+    gain), filter 1 on the leg reference (2nd-order Butterworth) and the sensor's 2-pole
+    Butterworth, discretised with a zero-order hold at the control period (the command is
+    held over it). The plates' compensation applies the plates' inertia to this estimate
+    rather than to the command itself, which the platform follows about 0.1 s late."""
+    K, tau = float(loop_gain_per_s), float(valve_tau_s)
+    wc, ws = float(filter_cutoff_rad_s), 2.0 * np.pi * float(sensor_cutoff_hz)
+    num = K * wc * wc * ws * ws
+    den = np.polymul(np.polymul([tau, 1.0, K], [1.0, np.sqrt(2.0) * wc, wc * wc]),
+                     [1.0, np.sqrt(2.0) * ws, ws * ws])
+    return discretize_transfer_function([num], den, period_s)
+
+
+def modes_at_P(phi_E: np.ndarray, flange_origin_P) -> np.ndarray:
+    """Mode shapes of the {P} origin (6 x n) from those of the flange point (module doc)."""
+    T = np.eye(6)
+    T[:3, 3:] = cross_matrix(flange_origin_P)
+    return T @ np.asarray(phi_E, dtype=float)
+
+
+def is_modal_data_file(path) -> bool:
+    """Whether ``path`` is a modal data file (``format = "ves-srms-modal"``)."""
+    try:
+        return read_toml(path, "admittance model file").get("format") == MODAL_FORMAT
+    except Exception:   # the admittance loader reports what is wrong with the file
+        return False
+
+
+def emulated_modes(path, flange_origin_P, modes: int = 0, max_frequency_hz: float = 0.0):
+    """(omega [rad/s], zeta, Phi_P) of a modal data file, the modes kept by the rule of
+    :func:`..srms.modal_data.select_modes`, moved to the {P} origin."""
+    data = select_modes(load_modal_data(path), modes, max_frequency_hz)
+    return data.omega_rad_s, data.damping_ratio, modes_at_P(data.phi, flange_origin_P)
+
+
+def plates_rigid_body(mounting) -> tuple[float, np.ndarray, np.ndarray]:
+    """Mass, centre of mass (in {P}) and inertia about it (axes of {P}) of the two plates."""
+    return combined((b.mass_kg, b.centre_P, b.inertia_P) for b in (mounting.top_plate, mounting.adapter_plate))
+
+
+def plates_compensation(plates, pose, twist, twist_dot) -> np.ndarray:
+    """The wrench the plates' inertia takes from the sensor reading, about the {P} origin in
+    {I} axes, for the platform's (commanded) pose, twist and twist derivative in {I}:
+    ``M [a; w'] + b(w)`` (:mod:`..rigid_body`); adding it to the measured dynamic wrench
+    leaves the robot's alone."""
+    mass, com_P, inertia_P = plates
+    R = rotation_xyz(np.asarray(pose, dtype=float)[3:6])
+    com, inertia = R @ com_P, R @ inertia_P @ R.T
+    accel = spatial_inertia(mass, com, inertia) @ np.asarray(twist_dot, dtype=float)
+    return accel + np.array(velocity_wrench(mass, com, inertia, np.asarray(twist, dtype=float)[3:6]))
