@@ -2,7 +2,8 @@
 
 Calling convention (docs/CONVENTIONS.md): :func:`initial_state` starts the sensor at rest
 under the initial wrench, and one call of :func:`step` advances the six channels by one
-step ``h`` (any step; the sensor FMU's communication step) with the wrench
+step ``h`` (any step; the sensor FMU's communication step), in place (the state is
+owned by one caller; :func:`step` returns the same state object), with the wrench
 (:class:`SensorInputs`) held over the step, and returns the A/D readings at the end of
 the step (:class:`SensorOutputs`).  All numbers come from ``sensor.toml`` (the one
 source; the controller builds ``C_proc`` from the same file with :func:`c_proc`).
@@ -66,8 +67,9 @@ signal.
 Random numbers: two ``numpy.random.Generator`` (PCG64) streams spawned from
 ``SeedSequence(seed)``, one for the ground noise and one for the excitation noise, so
 switching the excitation noise on does not change the ground-noise realization.  They
-live in the :class:`SensorState`; :func:`step` advances copies, never the caller's
-state.  The run starts with the filter at steady state for the initial wrench
+live in the :class:`SensorState`, which :func:`step` advances in place: a state belongs
+to one caller (one FMU instance), never shared, so copying the streams every step would
+only cost time (docs/CONVENTIONS.md).  The run starts with the filter at steady state for the initial wrench
 and, by default, the noise part of the filter state drawn from its stationary
 distribution, so the first readings are already stationary (no start-up transient).
 """
@@ -75,6 +77,7 @@ distribution, so the first readings are already stationary (no start-up transien
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 from fractions import Fraction
 from pathlib import Path
@@ -198,6 +201,18 @@ class SensorParams:
         object.__setattr__(self, "_S", S)
         object.__setattr__(self, "_AS", AS)
         object.__setattr__(self, "_Adiag", Ad)
+        # Per-step constants of step(), computed with the same operations step() used to
+        # repeat every step, so the readings are unchanged bit for bit.
+        Ab = Ad * self.bias
+        Ab.setflags(write=False)
+        sqg = np.sqrt(0.5 * (Ad * self.noise_density) ** 2)
+        sqg.setflags(write=False)
+        object.__setattr__(self, "_Abias", Ab)
+        object.__setattr__(self, "_sqrt_qg", sqg)
+        object.__setattr__(self, "_disc_key", (self.filter_order, self.filter_cutoff_hz,
+                                               self.noise_discretization))
+        object.__setattr__(self, "_K_ad", self.adc_full_scale_V / 2.0 ** (self.adc_bits - 1))
+        object.__setattr__(self, "_max_counts", float(2 ** (self.adc_bits - 1) - 1))
 
     @property
     def sensitivity(self) -> np.ndarray:
@@ -403,6 +418,10 @@ class _Discrete:
     filt: _flt.DiscreteFilter
     noise_factor: np.ndarray  # (n, m): w = noise_factor @ z sqrt(q), z ~ N(0, I)
     stationary_factor: np.ndarray  # (n, n): stationary state = factor @ z sqrt(q)
+    z_shape: tuple = field(init=False)  # (m, 6): the standard normal draws of one step
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "z_shape", (self.noise_factor.shape[1], N_CHANNELS))
 
 
 def _sqrt_psd(M: np.ndarray) -> np.ndarray:
@@ -416,7 +435,7 @@ def _sqrt_psd(M: np.ndarray) -> np.ndarray:
 
 
 def _key(params: SensorParams) -> tuple:
-    return (params.filter_order, params.filter_cutoff_hz, params.noise_discretization)
+    return params._disc_key
 
 
 def _discretize(params: SensorParams, h: float) -> _Discrete:
@@ -448,9 +467,9 @@ def _discretize(params: SensorParams, h: float) -> _Discrete:
     return _Discrete(h, _key(params), filt, factor, _sqrt_psd(P))
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(slots=True, eq=False)
 class SensorState:
-    """State of the six channels at ``time_s``.
+    """State of the six channels at ``time_s``; :func:`step` advances it in place.
 
     Attributes
     ----------
@@ -458,11 +477,14 @@ class SensorState:
         Filter states [V, amplifier-output units], one column per channel.
     rng_ground, rng_excitation : numpy.random.Generator
         PCG64 streams of the ground noise and the excitation noise (SeedSequence(seed)
-        spawned in two).  Never advanced in place by :func:`step`.
+        spawned in two), advanced in place by :func:`step`: the state belongs to one
+        caller (docs/CONVENTIONS.md), so the streams need no copies.
     k : int
         Steps taken since ``t0_s`` with the step ``step_s``.
     t0_s, step_s : float
         Time origin and step [s]; ``time_s = t0_s + k * step_s`` (no accumulated sum).
+    disc : _Discrete
+        Filter and noise matrices for ``step_s``.
     """
 
     x: np.ndarray
@@ -478,7 +500,28 @@ class SensorState:
         return self.t0_s + self.k * self.step_s
 
 
+#: Two steps within this relative difference are one step (see :func:`_same_step`).
+STEP_RTOL = 1e-9
+
+
+def _same_step(h: float, step_s: float, t_end: float) -> bool:
+    """Whether a step ``h`` [s] is the step ``step_s`` [s] up to round-off.
+
+    A master hands ``h = t_{k+1} - t_k`` with both times rounded to doubles, so a
+    1/2900 s step arrives as a dozen values a few ulps of ``t`` apart: the same step,
+    for which re-discretizing would only give the same matrices to round-off.  ``h`` is
+    taken as ``step_s`` when they differ by at most ``STEP_RTOL`` relative, or by at most
+    two ulps of the step's end time ``t_end`` (the round-off of ``t_{k+1} - t_k``, which
+    grows past ``STEP_RTOL * h`` late in long runs: at t = 1500 s for h = 1/2900 s).  A
+    step that differs more (another rate, or a master that keeps time in whole
+    nanoseconds) is a new step: the filter is discretized for it.
+    """
+    return abs(h - step_s) <= max(STEP_RTOL * step_s, 2.0 * math.ulp(t_end))
+
+
 def _step(h) -> float:
+    if h.__class__ is float and h > 0.0 and h < math.inf:
+        return h
     h = float(Fraction(h)) if isinstance(h, (Fraction, str)) else float(h)
     if not (np.isfinite(h) and h > 0.0):
         raise ValueError(f"step must be positive and finite, got {h!r}")
@@ -489,15 +532,11 @@ def _wrench(wrench) -> np.ndarray:
     w = np.asarray(wrench, dtype=float)
     if w.shape != (N_CHANNELS,):
         raise ValueError(f"wrench must have shape (6,) (Fx, Fy, Fz, Mx, My, Mz), got {w.shape}")
-    if not np.all(np.isfinite(w)):
+    # a finite sum means every element is finite (inf or nan would propagate); only an
+    # overflowing sum needs the element-wise check
+    if not math.isfinite(w.sum()) and not np.all(np.isfinite(w)):
         raise ValueError(f"wrench must be finite, got {w}")
     return w
-
-
-def _clone(rng: np.random.Generator) -> np.random.Generator:
-    bg = np.random.PCG64(0)
-    bg.state = rng.bit_generator.state
-    return np.random.Generator(bg)
 
 
 def _filter_input(params: SensorParams, W: np.ndarray, time_s: float) -> np.ndarray:
@@ -520,10 +559,10 @@ def _intensities(params: SensorParams, W: np.ndarray):
 
 
 def _adc(params: SensorParams, y_volts: np.ndarray) -> np.ndarray:
-    c = y_volts / params.adc_volts_per_count
+    c = y_volts / params._K_ad
     if params.saturate:
-        m = params.adc_max_counts
-        c = np.clip(c, -m, m)
+        m = params._max_counts
+        c = np.minimum(np.maximum(c, -m), m)  # np.clip's values, at less call overhead
     if params.quantize:
         c = np.floor(c + 0.5)  # round half up
     return c
@@ -609,44 +648,49 @@ def read_counts(params: SensorParams, state: SensorState) -> np.ndarray:
 
 def step(params: SensorParams, state: SensorState, inputs: SensorInputs,
          h) -> tuple[SensorState, SensorOutputs]:
-    """Advance the sensor by one step.
+    """Advance the sensor by one step, in place.
 
     Parameters
     ----------
     params : SensorParams
     state : SensorState
-        State at ``t = state.time_s``; not modified.
+        State at ``t = state.time_s``; advanced to ``t + h`` in place (it is owned by one
+        caller, docs/CONVENTIONS.md) and returned.
     inputs : SensorInputs
         The wrench on the sensor top plate in {S}, held over ``[t, t + h)``.
     h : float or Fraction
-        Step [s].
+        Step [s].  A step equal to the previous one up to round-off (:func:`_same_step`)
+        is taken as that step: same matrices, and the clock keeps counting it.
 
     Returns
     -------
     state : SensorState
-        State at ``t + h``.
+        The same object, now at ``t + h``.
     outputs : SensorOutputs
         A/D readings at ``t + h`` [counts]; whole numbers when ``params.quantize``.
     """
     W = _wrench(inputs.wrench)
     h = _step(h)
-    if state.step_s == h:
-        t0, k = state.t0_s, state.k
-    else:
-        t0, k = state.time_s, 0
+    s = state.step_s
+    if h != s and not _same_step(h, s, state.t0_s + (state.k + 1) * s):
+        # another step: re-base the clock at the current time
+        state.t0_s = state.t0_s + state.k * s
+        state.k = 0
+        state.step_s = s = h
     d = state.disc
-    if d.step_s != h or d.key != _key(params):
-        d = _discretize(params, h)
-    A, B = d.filt.A, d.filt.B
-    x = A @ state.x + B * _filter_input(params, W, t0 + k * h)
-    rg, re = state.rng_ground, state.rng_excitation
-    qg, qe = _intensities(params, W)
-    m = d.noise_factor.shape[1]
-    if qg is not None:
-        rg = _clone(rg)
-        x = x + d.noise_factor @ (rg.standard_normal((m, N_CHANNELS)) * np.sqrt(qg))
-    if qe is not None:
-        re = _clone(re)
-        x = x + d.noise_factor @ (re.standard_normal((m, N_CHANNELS)) * np.sqrt(qe))
-    new = SensorState(x=x, rng_ground=rg, rng_excitation=re, k=k + 1, t0_s=t0, step_s=h, disc=d)
-    return new, SensorOutputs(_adc(params, (d.filt.C @ x)[0]))
+    if d.step_s != s or (d.key is not params._disc_key and d.key != params._disc_key):
+        d = state.disc = _discretize(params, s)
+    k = state.k
+    AW = params._AS @ W
+    u = AW + params._Abias
+    if params.drift_enabled:
+        u = u + params._Adiag * _drift(params, state.t0_s + k * s)
+    x = d.filt.A @ state.x + d.filt.B * u
+    if params.noise_enabled:
+        x = x + d.noise_factor @ (state.rng_ground.standard_normal(d.z_shape) * params._sqrt_qg)
+    if params.excitation_noise_enabled:
+        sqe = np.sqrt(0.5 * (AW * params.excitation_noise_density) ** 2)
+        x = x + d.noise_factor @ (state.rng_excitation.standard_normal(d.z_shape) * sqe)
+    state.x = x
+    state.k = k + 1
+    return state, SensorOutputs(_adc(params, (d.filt.C @ x)[0]))

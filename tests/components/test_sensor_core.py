@@ -184,24 +184,60 @@ def test_drift_has_24_hour_period_and_its_amplitude():
     np.testing.assert_allclose(c0, np.tile(raw_bias_counts(), (50, 1)), rtol=0, atol=1e-9)
 
 
-def test_step_is_pure_and_time_is_k_times_h():
+def test_step_advances_its_state_in_place_and_time_is_k_times_h():
+    # docs/CONVENTIONS.md: the sensor owns its state and step() advances it in place;
+    # two states from one initial_state call are independent.
     p = SC.load_sensor_params()
     st = SC.initial_state(p, SC.SensorInputs(np.zeros(6)), step_s=0.01)[0]
+    twin = SC.initial_state(p, SC.SensorInputs(np.zeros(6)), step_s=0.01)[0]
     x0 = st.x.copy()
-    rng_state = st.rng_ground.bit_generator.state
     s1, o1 = SC.step(p, st, SC.SensorInputs(np.zeros(6)), 0.01)
-    s2, o2 = SC.step(p, st, SC.SensorInputs(np.zeros(6)), 0.01)
-    np.testing.assert_array_equal(o1.adc, o2.adc)
+    assert s1 is st and st.k == 1 and not np.array_equal(st.x, x0)
+    np.testing.assert_array_equal(twin.x, x0)          # the twin did not move
+    s2, o2 = SC.step(p, twin, SC.SensorInputs(np.zeros(6)), 0.01)
+    np.testing.assert_array_equal(o1.adc, o2.adc)      # same seed, same first step
     np.testing.assert_array_equal(s1.x, s2.x)
-    np.testing.assert_array_equal(st.x, x0)
-    assert st.rng_ground.bit_generator.state == rng_state
     s = st
-    for _ in range(1000):
+    for _ in range(999):
         s, _ = SC.step(p, s, SC.SensorInputs(np.zeros(6)), 0.01)
     assert s.time_s == 1000 * 0.01 and s.k == 1000
     # A new step size re-bases the clock at the current time (no accumulated sum).
     s, _ = SC.step(p, s, SC.SensorInputs(np.zeros(6)), 1.0 / 2900.0)
     assert s.time_s == pytest.approx(10.0 + 1.0 / 2900.0, abs=1e-15)
+    assert s.k == 1 and s.disc.step_s == 1.0 / 2900.0
+
+
+def test_round_off_variants_of_the_step_are_the_same_step():
+    """A master hands h = t_{k+1} - t_k: for k / 2900 that is a dozen doubles a few ulps
+    apart. They are one step (one discretization, the clock counts it); a step that
+    differs by more than the tolerance is a new step."""
+    p = SC.load_sensor_params(quantize=False)
+    hs = [(k + 1) / 2900 - k / 2900 for k in range(2900 * 8)]
+    assert len(set(hs)) > 5                            # the round-off the tolerance is for
+    st = SC.initial_state(p, SC.SensorInputs(np.zeros(6)), step_s=1 / 2900)[0]
+    ref = SC.initial_state(p, SC.SensorInputs(np.zeros(6)), step_s=1 / 2900)[0]
+    disc = st.disc
+    for k, h in enumerate(hs):
+        st, a = SC.step(p, st, SC.SensorInputs(np.zeros(6)), h)
+        ref, b = SC.step(p, ref, SC.SensorInputs(np.zeros(6)), 1 / 2900)
+        if k < 50 or k % 997 == 0:
+            np.testing.assert_array_equal(a.adc, b.adc)    # the same matrices: identical
+    assert st.disc is disc and st.k == len(hs) and st.step_s == 1 / 2900
+    assert st.time_s == pytest.approx(8.0, abs=1e-12)
+    np.testing.assert_array_equal(st.x, ref.x)
+    # Late in a long run the round-off of t_{k+1} - t_k exceeds STEP_RTOL * h; two ulps of
+    # the end time still recognise it.
+    k = 2900 * 3600 * 10
+    h_late = (k + 1) / 2900 - k / 2900
+    assert abs(h_late - 1 / 2900) > SC.STEP_RTOL / 2900
+    late = SC.initial_state(p, SC.SensorInputs(np.zeros(6)), step_s=1 / 2900, time_s=k / 2900)[0]
+    late, _ = SC.step(p, late, SC.SensorInputs(np.zeros(6)), h_late)
+    assert late.step_s == 1 / 2900 and late.k == 1
+    # Beyond the tolerance: a new step, discretized for it.
+    for h in (1 / 2900 * (1 + 3 * SC.STEP_RTOL), 344827e-9):   # libcosim's whole nanoseconds
+        other = SC.initial_state(p, SC.SensorInputs(np.zeros(6)), step_s=1 / 2900)[0]
+        other, _ = SC.step(p, other, SC.SensorInputs(np.zeros(6)), h)
+        assert other.disc.step_s == h and other.step_s == h and other.k == 1
 
 
 def test_bad_inputs_are_refused():

@@ -141,6 +141,53 @@ def test_same_seed_same_noise_different_seed_different_noise():
     np.testing.assert_array_equal(a, e)
 
 
+# First readings (noise part, counts, quantization off, seed 42, h = 1/2900 s: the initial
+# stationary draw and four steps) recorded with the code that copied its generators every
+# step, before the streams were advanced in place: the same seed must keep giving exactly
+# this noise. Ground noise unloaded; excitation noise alone (density 1e-3/sqrt(Hz)) under
+# the load W_EXC.
+GROUND_SEED_42 = [
+    [-3.23600070485427, -0.0844370513349908, 1.0675566212349494, 0.49742303314051917, -8.888485327360103, 15.125983995935425],
+    [-3.1753057057735603, -0.009987505925941775, 1.0364139763327458, 0.24947220478151877, -8.514604082197012, 15.155353795541455],
+    [-3.1072012905128688, 0.08521576268900688, 1.030090416147459, 0.05563236207486533, -8.13998052854655, 15.207899145469653],
+    [-3.0154628980662785, 0.16093965845608338, 1.0502589318788154, -0.10767483030063651, -7.739693859013537, 15.217807868623392],
+    [-2.8739249185535947, 0.20817413570911114, 1.0604909228829698, -0.2029330740677402, -7.252659492688464, 15.14983868834836],
+]
+W_EXC = np.array([100.0, -50.0, 400.0, 5.0, -3.0, 2.0])
+EXCITATION_SEED_42 = [
+    [4.924821408443222, 4.477294041281084, -0.05606838215862808, 0.18820096408003195, -0.7695208863426899, 0.22482465641977],
+    [5.181604496111504, 4.512553101926073, -0.6649871553713638, 0.1816952197966586, -0.743165399734167, 0.18145095455385274],
+    [5.404214349821359, 4.491594312988809, -1.2315905660834687, 0.17869492079825022, -0.7086398449241074, 0.14395783130311202],
+    [5.53622959549898, 4.4450611438069245, -1.75376424924616, 0.1777786266562842, -0.6649819642389332, 0.11390294173712334],
+    [5.481117085779715, 4.413591762218289, -2.1299242706927544, 0.17817794449833713, -0.6127990165832102, 0.09013357596619187],
+]
+
+
+def _first_readings(params, wrench, n=4):
+    st, o = SC.initial_state(params, SC.SensorInputs(wrench), step_s=1 / 2900)
+    clean = SC.s_proc(params) @ wrench + SC.bias_counts(params)
+    rows = [o.adc - clean]
+    for _ in range(n):
+        st, o = SC.step(params, st, SC.SensorInputs(wrench), 1 / 2900)
+        rows.append(o.adc - clean)
+    return np.array(rows)
+
+
+def test_the_noise_of_a_seed_is_the_recorded_sequence():
+    """Both streams, for seed 42, reproduce the readings recorded before the generators were
+    advanced in place. Tolerance 1e-9 counts: the readings are linear in the draws, so only
+    the round-off of the filter matrices (platform and library dependent, ~1e-13 counts)
+    may differ; another draw moves a reading by about one count."""
+    p = SC.load_sensor_params(quantize=False, seed=42)
+    np.testing.assert_allclose(_first_readings(p, np.zeros(6)), GROUND_SEED_42, rtol=0, atol=1e-9)
+    q = dataclasses.replace(p, noise_enabled=False, excitation_noise_enabled=True,
+                            excitation_noise_density=np.full(6, 1e-3))
+    np.testing.assert_allclose(_first_readings(q, W_EXC), EXCITATION_SEED_42, rtol=0, atol=1e-9)
+    # the check can fail: the next seed's noise is another sequence
+    other = _first_readings(dataclasses.replace(p, seed=43), np.zeros(6))
+    assert np.abs(other - np.array(GROUND_SEED_42)).max() > 0.1
+
+
 def test_excitation_noise_scales_with_the_load():
     # Ground noise off, excitation noise on: zero unloaded; linear in the load with the
     # same seed (exact to rounding); relative sigma = density * sqrt(ENBW).
