@@ -8,8 +8,12 @@ instances, before anything runs.
 """
 from __future__ import annotations
 
+import logging
+
 from master.errors import Problem
 from master.scenario import Scenario
+
+_log = logging.getLogger("ves_cosim.checks")
 
 #: Components whose instances are the leg loops a controller commands.
 _ACTUATORS = ("actuators", "actuators_c")
@@ -59,6 +63,22 @@ def leg_gain_problems(scenario: Scenario) -> list[Problem]:
     return problems
 
 
+def emulation_warnings(scenario: Scenario) -> list[Problem]:
+    """A VES scenario emulating modes appendix E's E.20 says it cannot hold is warned about
+    before it runs (:mod:`.emulation`); refusing it belongs to a stability check."""
+    from .emulation import scenario_verdicts
+    out = []
+    for name, v in scenario_verdicts(scenario).items():
+        if not v.stable:
+            out.append(Problem(str(scenario.path), f"instances.{name}.parameters",
+                               f"appendix E, eq E.20: the emulation is expected unstable: {v}"))
+    return out
+
+
 def check(scenario: Scenario) -> list[Problem]:
-    """Every rule of this module."""
+    """Every rule of this module: problems refuse the scenario; the emulation's verdicts
+    are warnings, added to ``scenario.warnings`` and logged."""
+    for w in emulation_warnings(scenario):
+        scenario.warnings.append(w)
+        _log.warning("%s", w)
     return leg_gain_problems(scenario)
