@@ -1,0 +1,263 @@
+"""The report's 4.3 comparison: how closely the VES reproduces the end-effector motion the
+direct simulation predicts, for the four SRMS configurations and the two robots.
+
+Per case (``srms_<configuration>_<robot>``) three simulations of the same motion and the
+same modes (the modes the VES emulates, :mod:`.emulation`):
+
+- **VES**: ``scenarios/srms_<case>_ves.toml`` (its golden results, or a fresh run with
+  ``--run``): the end effector is the robot's flange, computed from the *commanded*
+  platform pose (as the report's VES figures show) and, in columns of its own, from the
+  actual (simulated) pose; gravity on, as the hardware runs;
+- **direct**: the report's split simulation (ch. 3) as a loop of cores
+  (``components/srms/direct.py``, what ``srms_<case>_direct.toml`` runs), at the base step
+  1/2900 s, and again at 1/290 s for the sampling error;
+- **reference**: the exact coupled ODE (``components/srms/coupled.py``), for the split error.
+
+Definitions (fixed here and in the README): displacements are from the start pose, over the
+whole run, the translation of the flange point and the rotation vector of its orientation
+relative to the start, in the axes of {E} = {P} at home; peaks are per coordinate; the peak
+ratio (VES / direct) and the correlation are taken over the coordinates whose direct peak
+exceeds 20 % of the largest of its kind (translations among translations, rotations among
+rotations), and the worst of those is reported; the RMS difference is over the whole run,
+the largest over the coordinates, as a fraction of the largest peak of its kind. The
+dominant frequency is the largest spectral peak of the residual vibration (after the
+motion) of the coordinate with the largest direct peak; its damping ratio is the decay
+rate of its Hilbert envelope over that window divided by 2 pi f.
+
+``python -m ves_cosim.srms_comparison [--run] [--out DIR] [--cases ...]`` writes the
+overlays (``<case>_translation.png``, ``<case>_rotation.png``) and ``comparison.md``.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy.signal import hilbert
+from scipy.spatial.transform import Rotation
+
+from components.frames import rotation_xyz
+from components.robot import trajectory as tr
+from components.robot.model import load_robot
+from components.srms import coupled, direct, plant
+from components.srms.modal_data import load_modal_data
+from components.stewart.mounting import load_mounting
+
+from .paths import PROJECT_DIR, SCENARIO_DIR
+
+CONFIGURATIONS = ("unberth", "low_hover", "deploy", "capture")
+ROBOTS = {"puma560": 0, "doss": 2}      #: robot -> the joint report 4.3 moves (30 deg in 5 s)
+MOTION_END_S = 5.0
+T_END_S = 15.0
+SAMPLE_S = 0.01
+MODES_DIR = PROJECT_DIR / "components" / "srms" / "modes"
+
+
+def cases() -> list[str]:
+    return [f"{c}_{r}" for c in CONFIGURATIONS for r in ROBOTS]
+
+
+def _split(case: str) -> tuple[str, str]:
+    for r in ROBOTS:
+        if case.endswith("_" + r):
+            return case[:-len(r) - 1], r
+    raise ValueError(f"unknown case {case!r}; cases: {', '.join(cases())}")
+
+
+def sweep(robot: str):
+    model = load_robot(robot)
+    motions = [tr.hold(0.0)] * model.n
+    motions[ROBOTS[robot]] = tr.quintic(0.0, np.radians(30.0), 0.0, MOTION_END_S)
+    return model, tr.make_trajectory(model, motions)
+
+
+def ves_modes(case: str) -> int:
+    """The modes the case's VES scenario emulates (its ``admittance.modes``)."""
+    import tomllib
+    data = tomllib.loads((SCENARIO_DIR / f"srms_{case}_ves.toml").read_text())
+    return int(data["instances"]["controller"]["parameters"]["admittance.modes"])
+
+
+def flange_motion(poses: np.ndarray, mounting=None) -> np.ndarray:
+    """(k, 6) displacement and rotation vector of the robot's flange from the start, in the
+    axes of {P} at home, from platform poses (k, 6) in {I}."""
+    r = (mounting or load_mounting()).flange_origin_P
+    R = np.array([rotation_xyz(p[3:6]) for p in poses])
+    position = poses[:, :3] + R @ r
+    rel = Rotation.from_matrix(R @ R[0].T).as_rotvec()
+    return np.hstack([position - position[0], rel])
+
+
+@dataclass
+class Case:
+    """The simulations of one case on one time grid (every SAMPLE_S to T_END_S)."""
+
+    name: str
+    n_modes: int
+    time: np.ndarray
+    ves: np.ndarray            #: flange from the commanded pose, (k, 6)
+    ves_actual: np.ndarray     #: flange from the actual pose
+    direct: np.ndarray
+    direct_coarse: np.ndarray  #: the direct simulation at 1/290 s, every 0.1 s (every 10th sample)
+    reference: np.ndarray
+
+
+def simulate(case: str, run: bool = False) -> Case:
+    configuration, robot = _split(case)
+    n = ves_modes(case)
+    data = load_modal_data(MODES_DIR / f"{configuration}.toml").truncated(n)
+    params = plant.PlantParams(data.omega_rad_s, data.damping_ratio, data.phi)
+    model, traj = sweep(robot)
+    steps = int(round(SAMPLE_S * 2900))
+    d = direct.simulate(params, model, traj, T_END_S, 1 / 2900, sample_every=steps)
+    coarse = direct.simulate(params, model, traj, T_END_S, 1 / 290, sample_every=29)     # every 0.1 s
+    times = d.time
+    ref = coupled.simulate(params, model, traj, T_END_S, times, rtol=1e-9, atol=1e-12)
+    cmd, act = _ves_poses(case, run)
+    return Case(case, n, times, flange_motion(cmd), flange_motion(act), d.pose - d.pose[0],
+                coarse.pose - coarse.pose[0], ref.pose - ref.pose[0])
+
+
+def _ves_poses(case: str, run: bool) -> tuple[np.ndarray, np.ndarray]:
+    scenario = SCENARIO_DIR / f"srms_{case}_ves.toml"
+    if run:
+        import master
+        r = master.simulate(scenario)
+        cols = {n: r[n] for n in r.dtype.names}
+    else:
+        from master.compare import read_results
+
+        from .regression import golden_path
+        cols = read_results(golden_path(scenario)).columns
+    cmd = np.column_stack([cols[f"controller.command.pose[{i}]"] for i in range(1, 7)])
+    act = np.column_stack([cols[f"actuators.platform.pose[{i}]"] for i in range(1, 7)])
+    return cmd, act
+
+
+# -- figures of merit ---------------------------------------------------------------------
+
+def significant(peaks: np.ndarray) -> np.ndarray:
+    """The coordinates whose peak exceeds 20 % of the largest of its kind."""
+    out = np.zeros(6, bool)
+    for kind in (slice(0, 3), slice(3, 6)):
+        out[kind] = peaks[kind] > 0.2 * peaks[kind].max()
+    return out
+
+
+def dominant(time, x, after: float = MOTION_END_S) -> tuple[float, float]:
+    """(frequency [Hz], damping ratio) of the residual vibration of one coordinate."""
+    w = time > after + 0.5
+    y = x[w] - np.mean(x[w])
+    spectrum = np.abs(np.fft.rfft(y * np.hanning(len(y))))
+    freqs = np.fft.rfftfreq(len(y), time[1] - time[0])
+    f = float(freqs[1 + np.argmax(spectrum[1:])])
+    env = np.abs(hilbert(y))
+    core = slice(len(y) // 10, -len(y) // 10)      # the envelope's ends are distorted
+    slope = np.polyfit(time[w][core], np.log(env[core] + 1e-300), 1)[0]
+    return f, float(-slope / (2 * np.pi * f))
+
+
+@dataclass
+class Row:
+    case: str
+    n_modes: int
+    peaks: dict          #: simulation -> (peak translation [m], peak rotation [rad])
+    peak_ratio: tuple    #: worst VES/direct peak ratio (translation, rotation), significant coordinates
+    correlation: tuple   #: lowest correlation (translation, rotation)
+    rms_difference: tuple  #: largest RMS(VES - direct) / largest direct peak of the kind
+    frequency_hz: dict
+    damping: dict
+    split_error: float   #: max |direct - reference| / largest direct translation peak
+    sampling_error: float  #: max |direct at 1/290 - direct at 1/2900| / same
+
+
+def figures(c: Case) -> Row:
+    peaks = {k: np.abs(getattr(c, k)).max(axis=0) for k in ("ves", "ves_actual", "direct", "reference")}
+    sig = significant(peaks["direct"])
+    ratio, corr, rms = [], [], []
+    for kind in (slice(0, 3), slice(3, 6)):
+        s = np.flatnonzero(sig[kind]) + kind.start
+        r = peaks["ves"][s] / peaks["direct"][s]
+        ratio.append(float(r[np.argmax(np.abs(np.log(r)))]))
+        corr.append(float(min(np.corrcoef(c.ves[:, i], c.direct[:, i])[0, 1] for i in s)))
+        diff = np.sqrt(np.mean((c.ves[:, kind] - c.direct[:, kind]) ** 2, axis=0))
+        rms.append(float(diff.max() / peaks["direct"][kind].max()))
+    j = int(np.argmax(peaks["direct"][:3]))
+    freq, damp = {}, {}
+    for k in ("ves", "direct", "reference"):
+        freq[k], damp[k] = dominant(c.time, getattr(c, k)[:, j])
+    scale = peaks["direct"][:3].max()
+    return Row(c.name, c.n_modes,
+               {k: (float(v[:3].max()), float(v[3:].max())) for k, v in peaks.items()},
+               tuple(ratio), tuple(corr), tuple(rms), freq, damp,
+               float(np.abs(c.direct[:, :3] - c.reference[:, :3]).max() / scale),
+               float(np.abs(c.direct_coarse[:, :3] - c.direct[::10, :3]).max() / scale))
+
+
+def table(rows: list[Row]) -> str:
+    head = ("| case | modes | peak translation mm (VES / VES actual / direct / reference) | peak rotation mdeg "
+            "(VES / direct) | peak ratio t, r | correlation t, r | RMS diff t, r | f Hz (VES / direct) | "
+            "damping (VES / direct / ref.) | split | sampling |")
+    lines = [head, "|" + "---|" * 11]
+    for r in rows:
+        p = r.peaks
+        lines.append(
+            f"| {r.case} | {r.n_modes} | {1e3 * p['ves'][0]:.2f} / {1e3 * p['ves_actual'][0]:.2f} / "
+            f"{1e3 * p['direct'][0]:.2f} / {1e3 * p['reference'][0]:.2f} | "
+            f"{np.degrees(p['ves'][1]) * 1e3:.1f} / {np.degrees(p['direct'][1]) * 1e3:.1f} | "
+            f"{r.peak_ratio[0]:.2f}, {r.peak_ratio[1]:.2f} | {r.correlation[0]:.3f}, {r.correlation[1]:.3f} | "
+            f"{100 * r.rms_difference[0]:.0f} %, {100 * r.rms_difference[1]:.0f} % | "
+            f"{r.frequency_hz['ves']:.2f} / {r.frequency_hz['direct']:.2f} | "
+            f"{r.damping['ves']:.3f} / {r.damping['direct']:.3f} / {r.damping['reference']:.3f} | "
+            f"{100 * r.split_error:.2f} % | {100 * r.sampling_error:.2f} % |")
+    return "\n".join(lines)
+
+
+def plot(c: Case, out: Path) -> list[Path]:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    written = []
+    for kind, (cols, unit, scale) in {"translation": ((0, 1, 2), "mm", 1e3),
+                                      "rotation": ((3, 4, 5), "mdeg", np.degrees(1) * 1e3)}.items():
+        fig, axes = plt.subplots(3, 1, figsize=(7.5, 7), sharex=True, layout="constrained")
+        for ax, i in zip(axes, cols):
+            ax.plot(c.time, scale * c.direct[:, i], label="direct", lw=1.6)
+            ax.plot(c.time, scale * c.ves[:, i], label="VES (commanded)", lw=1.0)
+            ax.plot(c.time, scale * c.ves_actual[:, i], label="VES (actual)", lw=0.8, alpha=0.7)
+            ax.plot(c.time, scale * c.reference[:, i], "k:", label="exact reference", lw=0.8)
+            ax.set_ylabel(f"{'xyz'[i % 3]} [{unit}]")
+            ax.grid(True, alpha=0.3)
+        axes[0].set_title(f"SRMS end effector, {c.name.replace('_', ' ')}: {kind} (report 4.3)")
+        axes[0].legend(fontsize="small", ncol=2)
+        axes[-1].set_xlabel("time [s]")
+        path = out / f"{c.name}_{kind}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        written.append(path)
+    return written
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m ves_cosim.srms_comparison", description=__doc__.splitlines()[0])
+    ap.add_argument("--cases", nargs="*", default=None, help=f"default: all ({', '.join(cases())})")
+    ap.add_argument("--run", action="store_true", help="run the VES scenarios instead of reading their goldens")
+    ap.add_argument("--out", type=Path, default=Path("results") / "srms_comparison")
+    args = ap.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
+    rows = []
+    for name in args.cases or cases():
+        c = simulate(name, args.run)
+        plot(c, args.out)
+        rows.append(figures(c))
+        print(f"{name}: done", file=sys.stderr)
+    text = table(rows)
+    (args.out / "comparison.md").write_text(text + "\n")
+    print(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
