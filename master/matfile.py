@@ -10,6 +10,7 @@ them. Small variables (the cell array of names) still go through scipy.
 """
 from __future__ import annotations
 
+import ctypes
 import mmap
 import struct
 import zlib
@@ -21,8 +22,11 @@ _MI_INT8, _MI_INT32, _MI_UINT32, _MI_DOUBLE, _MI_MATRIX, _MI_COMPRESSED = 1, 5, 
 _MX_STRUCT, _MX_DOUBLE = 2, 6
 #: Field names are padded to this length (MATLAB's limit is 63 characters).
 FIELD_NAME_LENGTH = 64
-#: Rows converted at a time (bounds the memory of one write to 8 bytes x this x columns).
-BLOCK_ROWS = 1 << 16
+#: Bytes of rows read at a time. This bounds what one block holds: the pages of a memory-
+#: mapped spool resident until they are given back (4 MiB; 65 536 rows of 61 columns, the
+#: former block, were 32 MB) and the converted part of a column (1/61 of that). Larger
+#: blocks are no faster: each pass over a column touches every page of the rows anyway.
+BLOCK_BYTES = 4 << 20
 
 
 def _tag(mdtype: int, nbytes: int) -> bytes:
@@ -57,7 +61,8 @@ class _Compressed:
         self.z = zlib.compressobj()
         self.n = 0
 
-    def write(self, data: bytes) -> None:
+    def write(self, data) -> None:
+        """``data``: bytes or a contiguous buffer (a numpy block)."""
         out = self.z.compress(data)
         self.f.write(out)
         self.n += len(out)
@@ -86,23 +91,49 @@ def release_pages(data: np.ndarray, r0: int, r1: int) -> None:
         mm.madvise(mmap.MADV_DONTNEED, start, end - start)
 
 
+def _malloc_trim():
+    try:
+        return ctypes.CDLL(None).malloc_trim     # glibc
+    except (OSError, AttributeError, TypeError):
+        return None
+
+
+_MALLOC_TRIM = _malloc_trim()
+
+
+def release_heap() -> None:
+    """Give the free memory of the C heap back to the system (glibc's ``malloc_trim``; a
+    no-op elsewhere). glibc returns a large block when it is freed only while the block is
+    above its mmap threshold, which rises with every such free; below it, freed memory
+    stays in the heap, counted in the resident set, until it is reused or trimmed."""
+    if _MALLOC_TRIM is not None:
+        _MALLOC_TRIM(0)
+
+
+def _blocks(data: np.ndarray):
+    """(r0, r1) row ranges of about :data:`BLOCK_BYTES` of ``data`` each."""
+    rows = data.shape[0]
+    step = max(1, BLOCK_BYTES // max(8, abs(data.strides[0])))
+    for r0 in range(0, rows, step):
+        yield r0, min(rows, r0 + step)
+
+
 def _write_columns(sink, data: np.ndarray, columns) -> None:
     """The double data of ``data[:, columns]`` in MATLAB's column-major order, by blocks."""
-    rows = data.shape[0]
+    buf = np.empty(next(_blocks(data), (0, 0))[1], dtype="<f8")
     for j in columns:
-        for r0 in range(0, rows, BLOCK_ROWS):
-            r1 = min(rows, r0 + BLOCK_ROWS)
-            sink(np.ascontiguousarray(data[r0:r1, j], dtype="<f8").tobytes())
+        for r0, r1 in _blocks(data):
+            part = buf[:r1 - r0]
+            part[...] = data[r0:r1, j]
+            sink(part)          # zlib reads the buffer as it is: no bytes copy
             release_pages(data, r0, r1)
 
 
 def column(data: np.ndarray, j: int) -> np.ndarray:
     """Column ``j`` of the rows as a contiguous array, read by blocks; the pages of a
     memory-mapped spool are given back as they are read (plots, summaries)."""
-    rows = data.shape[0]
-    out = np.empty(rows)
-    for r0 in range(0, rows, BLOCK_ROWS):
-        r1 = min(rows, r0 + BLOCK_ROWS)
+    out = np.empty(data.shape[0])
+    for r0, r1 in _blocks(data):
         out[r0:r1] = data[r0:r1, j]
         release_pages(data, r0, r1)
     return out

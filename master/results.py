@@ -1,6 +1,7 @@
 """The run manifest, the scenario's plots and summaries (the row files: :mod:`.writers`)."""
 from __future__ import annotations
 
+import gc
 import hashlib
 import json
 import platform
@@ -10,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .matfile import column as read_column
+from .matfile import column as read_column, release_heap
 from .scenario import Scenario
 from .timebase import format_time
 
@@ -99,10 +100,17 @@ def write_plots(out_dir: Path, scenario: Scenario, data: np.ndarray, names: list
     for plot in scenario.plots:
         fig, ax = plt.subplots(figsize=(7.5, 4.2), layout="constrained")
         for ref, label in zip(plot.signals, plot.labels):
-            ax.plot(t, read_column(data, column[str(ref)]) * plot.scale, label=label)
+            y = read_column(data, column[str(ref)])
+            y *= plot.scale     # in place: the values of y * scale, without a second copy
+            ax.plot(t, y, label=label)
+            del y
         if plot.difference is not None:
             a, b = (read_column(data, column[str(r)]) for r in plot.difference)
-            ax.plot(t, (a - b) * plot.scale, label=f"{plot.difference[0]} - {plot.difference[1]}")
+            a -= b
+            del b
+            a *= plot.scale
+            ax.plot(t, a, label=f"{plot.difference[0]} - {plot.difference[1]}")
+            del a
         ax.set_title(plot.title)
         ax.set_xlabel(plot.xlabel)
         ax.set_ylabel(plot.ylabel)
@@ -111,6 +119,14 @@ def write_plots(out_dir: Path, scenario: Scenario, data: np.ndarray, names: list
         fig.savefig(out_dir / plot.file, dpi=110)
         plt.close(fig)
         written.append(plot.file)
+        # A figure of long lines holds a lot until it is collected: its lines' copies of the
+        # data and the Agg renderer, whose rasterizer keeps its cells (some 50 MB for an
+        # hour at 100 Hz). The figure sits in reference cycles, so without a collection
+        # here the next figure's would come on top of this one's; then the C heap gives
+        # the freed memory back to the system.
+        del fig, ax
+        gc.collect()
+        release_heap()
     return written
 
 

@@ -13,7 +13,6 @@ three methods, decorated with :func:`register` (docs/ARCHITECTURE.md).
 """
 from __future__ import annotations
 
-import io
 import os
 import re
 from dataclasses import dataclass
@@ -91,6 +90,7 @@ class CsvWriter(ResultWriter):
 
     format = "csv"
     file_name = "results.csv"
+    WRITE_ROWS = 64     #: rows formatted and written at a time (some 60 kB for 60 columns)
 
     def __init__(self, path: Path, columns: Columns):
         super().__init__(path, columns)
@@ -101,11 +101,16 @@ class CsvWriter(ResultWriter):
         self._fmt = ",".join(["%.17g"] + ["%.17g" if k == "real" else "%d" for k in columns.kinds]) + "\n"
 
     def rows(self, block: np.ndarray) -> None:
-        if len(block):
-            buf = io.StringIO()
-            # integer columns hold exact integers in float64; %d prints them whole
-            np.savetxt(buf, block, fmt=self._fmt, delimiter="", newline="")
-            self._file.write(buf.getvalue().encode())
+        # The text of np.savetxt(fmt=self._fmt), formatted row by row from Python floats
+        # (numpy's float64 is a float subclass: same digits) and written WRITE_ROWS rows at
+        # a time, whole rows each. savetxt's growing text buffer and the copies of it
+        # (StringIO, getvalue, encode: some MB a block, of changing sizes) fragmented the C
+        # heap and made it grow by tens of MB over a long run; these small pieces do not.
+        # Integer columns hold exact integers in float64; %d prints them whole.
+        fmt = self._fmt
+        for r0 in range(0, len(block), self.WRITE_ROWS):
+            self._file.write("".join([fmt % tuple(row) for row in block[r0:r0 + self.WRITE_ROWS].tolist()])
+                             .encode())
 
     def close(self, data: np.ndarray) -> None:
         self._file.close()
@@ -172,7 +177,8 @@ class RowSpool:
 
     def append(self, block: np.ndarray) -> None:
         if len(block):
-            self._file.write(np.ascontiguousarray(block, dtype=np.float64).tobytes())
+            # the block's own bytes (no copy of them)
+            self._file.write(memoryview(np.ascontiguousarray(block, dtype=np.float64)).cast("B"))
             self.rows += len(block)
 
     def data(self) -> np.ndarray:
