@@ -24,14 +24,22 @@ dominant frequency is the largest spectral peak of the residual vibration (after
 motion) of the coordinate with the largest direct peak; its damping ratio is the decay
 rate of its Hilbert envelope over that window divided by 2 pi f.
 
-``python -m ves_cosim.srms_comparison [--run] [--out DIR] [--cases ...]`` writes the
-overlays (``<case>_translation.png``, ``<case>_rotation.png``) and ``comparison.md``.
+The VES scenario's admittance modal data (``admittance.file``, its ``admittance.modes`` and
+``admittance.max_frequency``) and the direct scenario's srms data (``modal.file`` or
+``configuration``) must describe the same structure: the same frame {E} and, for the modes
+the VES keeps, the same frequencies, damping and mode shapes (a mode's sign may differ). A
+case where they disagree is refused, naming both files (:func:`case_inputs`), since the
+comparison would otherwise compare two different arms.
+
+``python -m ves_cosim.srms_comparison [--run] [--out DIR] [--cases ...] [--scenarios DIR]``
+writes the overlays (``<case>_translation.png``, ``<case>_rotation.png``) and
+``comparison.md``; exit 2 when a case's inputs are refused.
 """
 from __future__ import annotations
 
 import argparse
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -42,7 +50,8 @@ from components.frames import rotation_xyz
 from components.robot import trajectory as tr
 from components.robot.model import load_robot
 from components.srms import coupled, direct, plant
-from components.srms.modal_data import load_modal_data
+from components.datafile import DataFileError
+from components.srms.modal_data import ModalData, load_modal_data, select_modes
 from components.stewart.mounting import load_mounting
 
 from .paths import PROJECT_DIR, SCENARIO_DIR
@@ -75,9 +84,101 @@ def sweep(robot: str):
 
 def ves_modes(case: str) -> int:
     """The modes the case's VES scenario emulates (its ``admittance.modes``)."""
+    return case_inputs(case).modes.n_modes
+
+
+class ComparisonInputError(ValueError):
+    """A case whose VES and direct scenarios do not describe the same structure."""
+
+
+@dataclass(frozen=True)
+class CaseInputs:
+    ves_scenario: Path
+    direct_scenario: Path
+    ves_data: Path        #: the VES controller's admittance modal data file
+    direct_data: Path     #: the srms FMU's modal data file
+    modes: ModalData      #: the modes the VES emulates (and the comparison's direct simulation uses)
+
+
+def _instance_parameters(path: Path, component: str) -> dict:
     import tomllib
-    data = tomllib.loads((SCENARIO_DIR / f"srms_{case}_ves.toml").read_text())
-    return int(data["instances"]["controller"]["parameters"]["admittance.modes"])
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        raise ComparisonInputError(f"{path}: cannot read the scenario ({exc})") from None
+    for inst in data.get("instances", {}).values():
+        if inst.get("component") == component:
+            return inst.get("parameters", {})
+    raise ComparisonInputError(f"{path}: no instance of component {component!r}")
+
+
+def _data_path(scenario: Path, value) -> Path:
+    """A String parameter's file: ``{ path = ... }`` relative to the scenario's folder."""
+    if isinstance(value, dict):
+        value = value.get("path", "")
+    p = Path(str(value))
+    return p if p.is_absolute() else scenario.parent / p
+
+
+def case_inputs(case: str, scenario_dir: Path = SCENARIO_DIR) -> CaseInputs:
+    """The two scenarios of a case, their modal data files and the VES's modes, checked to
+    agree (same frame; the VES's modes equal the srms data's first modes).
+
+    Raises
+    ------
+    ComparisonInputError
+        A file is missing or unreadable, or the two data files disagree (both named).
+    """
+    ves = scenario_dir / f"srms_{case}_ves.toml"
+    direct_path = scenario_dir / f"srms_{case}_direct.toml"
+    cp = _instance_parameters(ves, "controller")
+    sp = _instance_parameters(direct_path, "srms")
+    if "admittance.file" not in cp:
+        raise ComparisonInputError(f"{ves}: the controller has no admittance.file")
+    ves_data = _data_path(ves, cp["admittance.file"])
+    if sp.get("modal.file"):
+        direct_data = _data_path(direct_path, sp["modal.file"])
+    else:
+        direct_data = MODES_DIR / f"{sp.get('configuration', 'unberth')}.toml"
+    try:
+        a = select_modes(load_modal_data(ves_data), int(cp.get("admittance.modes", 0)),
+                         float(cp.get("admittance.max_frequency", 0.0)))
+        b = load_modal_data(direct_data)
+    except (DataFileError, ValueError) as exc:
+        raise ComparisonInputError(f"{case}: {exc}") from None
+    if float(sp.get("damping", -1.0)) >= 0:
+        b = replace(b, damping_ratio=np.full(b.n_modes, float(sp["damping"])))
+    problems = disagreements(a, b)
+    if problems:
+        raise ComparisonInputError(
+            f"{case}: the VES's admittance modal data {ves_data} (in {ves.name}) and the srms data "
+            f"{direct_data} (in {direct_path.name}) disagree: " + "; ".join(problems))
+    return CaseInputs(ves, direct_path, ves_data, direct_data, a)
+
+
+def disagreements(ves: ModalData, srms: ModalData, rtol: float = 1e-9) -> list[str]:
+    """How the VES's modes differ from the srms data's first modes and frame (empty: none)."""
+    out = []
+    if not np.allclose(ves.ee_position_m, srms.ee_position_m, rtol=0, atol=1e-9):
+        out.append(f"frame {{E}} origin {np.round(ves.ee_position_m, 6).tolist()} m vs "
+                   f"{np.round(srms.ee_position_m, 6).tolist()} m")
+    if not np.allclose(ves.ee_rotation, srms.ee_rotation, rtol=0, atol=1e-9):
+        out.append("frame {E} orientation differs (rotation_orbiter)")
+    n = ves.n_modes
+    if n > srms.n_modes:
+        return out + [f"the VES emulates {n} modes, the srms data has {srms.n_modes}"]
+    for i in range(n):
+        fa, fb = ves.frequencies_hz[i], srms.frequencies_hz[i]
+        if abs(fa - fb) > rtol * abs(fb):
+            out.append(f"mode {i + 1} frequency {fa:.6g} Hz vs {fb:.6g} Hz")
+            continue
+        if abs(ves.damping_ratio[i] - srms.damping_ratio[i]) > 1e-12:
+            out.append(f"mode {i + 1} damping {ves.damping_ratio[i]:.6g} vs {srms.damping_ratio[i]:.6g}")
+        pa, pb = ves.phi[:, i], srms.phi[:, i]
+        scale = max(np.abs(pb).max(), 1e-300)
+        if min(np.abs(pa - pb).max(), np.abs(pa + pb).max()) > 1e-9 * scale:
+            out.append(f"mode {i + 1} shape at the end effector differs")
+    return out
 
 
 def flange_motion(poses: np.ndarray, mounting=None) -> np.ndarray:
@@ -104,10 +205,11 @@ class Case:
     reference: np.ndarray
 
 
-def simulate(case: str, run: bool = False) -> Case:
-    configuration, robot = _split(case)
-    n = ves_modes(case)
-    data = load_modal_data(MODES_DIR / f"{configuration}.toml").truncated(n)
+def simulate(case: str, run: bool = False, scenario_dir: Path = SCENARIO_DIR) -> Case:
+    _, robot = _split(case)
+    inputs = case_inputs(case, scenario_dir)
+    data = inputs.modes
+    n = data.n_modes
     params = plant.PlantParams(data.omega_rad_s, data.damping_ratio, data.phi)
     model, traj = sweep(robot)
     steps = int(round(SAMPLE_S * 2900))
@@ -115,13 +217,12 @@ def simulate(case: str, run: bool = False) -> Case:
     coarse = direct.simulate(params, model, traj, T_END_S, 1 / 290, sample_every=29)     # every 0.1 s
     times = d.time
     ref = coupled.simulate(params, model, traj, T_END_S, times, rtol=1e-9, atol=1e-12)
-    cmd, act = _ves_poses(case, run)
+    cmd, act = _ves_poses(inputs.ves_scenario, run)
     return Case(case, n, times, flange_motion(cmd), flange_motion(act), d.pose - d.pose[0],
                 coarse.pose - coarse.pose[0], ref.pose - ref.pose[0])
 
 
-def _ves_poses(case: str, run: bool) -> tuple[np.ndarray, np.ndarray]:
-    scenario = SCENARIO_DIR / f"srms_{case}_ves.toml"
+def _ves_poses(scenario: Path, run: bool) -> tuple[np.ndarray, np.ndarray]:
     if run:
         import master
         r = master.simulate(scenario)
@@ -245,11 +346,21 @@ def main(argv=None) -> int:
     ap.add_argument("--cases", nargs="*", default=None, help=f"default: all ({', '.join(cases())})")
     ap.add_argument("--run", action="store_true", help="run the VES scenarios instead of reading their goldens")
     ap.add_argument("--out", type=Path, default=Path("results") / "srms_comparison")
+    ap.add_argument("--scenarios", type=Path, default=SCENARIO_DIR,
+                    help="the folder of the srms_<case>_ves.toml and srms_<case>_direct.toml scenarios")
     args = ap.parse_args(argv)
+    names = args.cases or cases()
+    try:
+        for name in names:
+            _split(name)
+            case_inputs(name, args.scenarios)
+    except (ComparisonInputError, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     args.out.mkdir(parents=True, exist_ok=True)
     rows = []
-    for name in args.cases or cases():
-        c = simulate(name, args.run)
+    for name in names:
+        c = simulate(name, args.run, args.scenarios)
         plot(c, args.out)
         rows.append(figures(c))
         print(f"{name}: done", file=sys.stderr)
