@@ -5,7 +5,8 @@ Report 2.4 (the leg loops, :mod:`.servo`) and 2.5 (forward kinematics,
 d/2900 s runs d ticks with the leg command held. After every tick the platform pose is
 solved from the leg lengths by Newton-Raphson from the previous tick's pose (report eqs
 2.22-2.23); the previous pose is part of the state, because the converged pose depends
-on the guess in its last bits and a guess near the solution takes 2-3 iterations. At the
+on the guess in its last bits and a guess near the solution takes 2-3 iterations, and
+so are its legs and factorized Jacobian, with which the first iteration starts. At the
 end of a step the twist follows from the leg rates after the "velocity" filters
 (eqs 2.24-2.29) and its derivative from the leg accelerations after the "acceleration"
 filters (eqs 2.30-2.34), with angular rates in {I}.
@@ -13,7 +14,10 @@ filters (eqs 2.30-2.34), with angular rates in {I}.
 Calling convention (docs/CONVENTIONS.md): :func:`initial_state` puts the legs at rest at
 the lengths the initial leg command asks for (so no start-up transient appears; FMI
 initialization propagates the controller's initial command here) and the pose at their
-forward kinematics from the home pose; :func:`step` advances by whole ticks.
+forward kinematics from the home pose; :func:`step` advances by whole ticks. The state
+carries the forward-kinematics solution (:class:`..stewart.kinematics.PoseSolution`),
+whose factorized inverse Jacobian serves the twist of this step and the first Newton step
+of the next tick.
 """
 from __future__ import annotations
 
@@ -23,8 +27,8 @@ from typing import NamedTuple
 import numpy as np
 
 from ..stewart.geometry import StewartGeometry
-from ..stewart.kinematics import (forward_acceleration, forward_kinematics, forward_velocity,
-                                  inverse_kinematics)
+from ..stewart.kinematics import (PoseSolution, inverse_kinematics, pose_solution, solve_forward,
+                                  twist_dot_from_leg_accels, twist_from_leg_rates)
 from . import servo
 
 __all__ = ["ActuatorParams", "ActuatorInputs", "ActuatorState", "ActuatorOutputs", "command_counts",
@@ -71,13 +75,19 @@ class ActuatorState:
     ----------
     servo : ServoState
         The six leg loops (:class:`.servo.ServoState`).
-    pose : ndarray, (6,)
-        Platform pose by forward kinematics of the legs at t_n, m and rad: the guess of
-        the next tick's Newton-Raphson.
+    solution : PoseSolution
+        Forward kinematics of the legs at t_n: the platform pose with its legs and the
+        factorized inverse Jacobian (:class:`..stewart.kinematics.PoseSolution`), the
+        start of the next tick's Newton-Raphson and the Jacobian of the twist.
     """
 
     servo: servo.ServoState
-    pose: np.ndarray
+    solution: PoseSolution
+
+    @property
+    def pose(self) -> np.ndarray:
+        """Platform pose (6,) at t_n, m and rad."""
+        return self.solution.pose
 
 
 class ActuatorOutputs(NamedTuple):
@@ -141,12 +151,12 @@ def initial_state(params: ActuatorParams, inputs: ActuatorInputs) -> tuple[Actua
     """
     sv = servo.rest_state(params.servo, inputs.leg_command)
     geom = params.geometry
-    pose = forward_kinematics(geom, sv.length, guess=np.asarray(geom.home_pose, dtype=float))
+    sol = solve_forward(geom, sv.length, pose_solution(geom, geom.home_pose))
     zeros = np.zeros(6)
-    twist = forward_velocity(geom, pose, zeros)
-    twist_dot = forward_acceleration(geom, pose, twist, zeros)
-    return ActuatorState(sv, pose), ActuatorOutputs(sv.counts, sv.length, zeros, zeros, zeros, zeros,
-                                                    pose, twist, twist_dot)
+    twist = twist_from_leg_rates(sol, zeros)
+    twist_dot = twist_dot_from_leg_accels(sol, twist, zeros)
+    return ActuatorState(sv, sol), ActuatorOutputs(sv.counts, sv.length, zeros, zeros, zeros, zeros,
+                                                   sol.pose, twist, twist_dot)
 
 
 def step(params: ActuatorParams, state: ActuatorState, inputs: ActuatorInputs,
@@ -182,12 +192,13 @@ def step(params: ActuatorParams, state: ActuatorState, inputs: ActuatorInputs,
         raise ValueError(f"actuators step {h} s is not a whole number of servo ticks "
                          f"({tick} s, 2900 Hz)")
     geom = params.geometry
-    command = inputs.leg_command
-    sv, pose = state.servo, state.pose
+    sp = params.servo
+    command = servo.slave_command(sp, inputs.leg_command)     # held over the step: once
+    sv, sol = state.servo, state.solution
     for _ in range(ticks):
-        sv, out = servo.servo_step(params.servo, sv, command)
-        pose = forward_kinematics(geom, out.length, guess=pose)
-    twist = forward_velocity(geom, pose, out.velocity_fk)
-    twist_dot = forward_acceleration(geom, pose, twist, out.acceleration_fk)
-    return ActuatorState(sv, pose), ActuatorOutputs(out.counts, out.length, out.velocity, out.acceleration,
-                                                    out.da_word, out.current_mA, pose, twist, twist_dot)
+        sv, out = servo.servo_step(sp, sv, command, held=True)
+        sol = solve_forward(geom, out.length, sol)
+    twist = twist_from_leg_rates(sol, out.velocity_fk)
+    twist_dot = twist_dot_from_leg_accels(sol, twist, out.acceleration_fk)
+    return ActuatorState(sv, sol), ActuatorOutputs(out.counts, out.length, out.velocity, out.acceleration,
+                                                   out.da_word, out.current_mA, sol.pose, twist, twist_dot)

@@ -103,7 +103,9 @@ band of the truncating D/A is ``|E| < 256 / Kp = 0.030 counts``.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 from scipy import signal
@@ -126,6 +128,7 @@ __all__ = [
     "actuator_discretization",
     "loop_gain_per_s",
     "rest_state",
+    "slave_command",
     "servo_step",
 ]
 
@@ -175,6 +178,59 @@ class _Derived:
     ref: object  # DiscreteFilter of the cascade on the reference, or None
     vel: object  # ... on the velocity
     acc: object  # ... on the acceleration
+    bank: object = field(init=False)  # _FilterBank of the three locations, or None
+    # Ad = [[1, a01], [0, a11]] exactly (the ZOH of dL/dt = v always gives it): the tick
+    # then skips the products with 1 and 0, which leaves every value unchanged
+    unit_Ad: bool = field(init=False)
+
+    ab: tuple = field(init=False)  # (Ad[0, 1], Ad[1, 1], Bd[0], Bd[1]) as floats
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "bank", _FilterBank.of(self.ref, self.vel, self.acc))
+        object.__setattr__(self, "unit_Ad", bool(self.Ad[0, 0] == 1.0 and self.Ad[1, 0] == 0.0))
+        object.__setattr__(self, "ab", (float(self.Ad[0, 1]), float(self.Ad[1, 1]), float(self.Bd[0]),
+                                        float(self.Bd[1])))
+
+
+@dataclass(frozen=True, eq=False)
+class _FilterBank:
+    """The filters of the three locations as one block-diagonal system.
+
+    State ``X`` (n, 6): the states of the reference, velocity and acceleration cascades
+    stacked in that order (absent ones take no rows). Every filter's output at t_n is
+    ``(C @ X)[row]`` and one tick is ``X' = M @ [X; U]``, ``U`` (k, 6) the inputs of the
+    k present filters in the same order: two matrix products per tick for all of them.
+    """
+
+    C: np.ndarray  # (k, n) output rows
+    M: np.ndarray  # (n, n + k): [blockdiag(A), blockdiag(B)]
+    n: int
+    rows: dict  # location -> (output / input row, slice of the state)
+
+    @staticmethod
+    def of(*filters) -> "_FilterBank | None":
+        present = [(loc, f) for loc, f in zip(("reference", "velocity", "acceleration"), filters)
+                   if f is not None]
+        if not present:
+            return None
+        n = sum(f.n_states for _, f in present)
+        k = len(present)
+        C = np.zeros((k, n))
+        M = np.zeros((n, n + k))
+        rows, i = {}, 0
+        for j, (loc, f) in enumerate(present):
+            if f.D[0, 0] != 0.0:
+                raise ValueError(f"the {loc} filter has a feedthrough D = {f.D[0, 0]}; the leg loop's "
+                                 "filters are strictly proper low-passes")
+            m = f.n_states
+            C[j, i:i + m] = f.C[0]
+            M[i:i + m, i:i + m] = f.A
+            M[i:i + m, n + j] = f.B[:, 0]
+            rows[loc] = (j, slice(i, i + m))
+            i += m
+        C.setflags(write=False)
+        M.setflags(write=False)
+        return _FilterBank(C, M, n, rows)
 
 
 @dataclass(frozen=True)
@@ -277,6 +333,14 @@ class ServoParams:
         """Transducer gain [counts/m] (report eq 2.7b converted once)."""
         return self._derived.counts_per_m
 
+    def filter_state(self, state: "ServoState", location: str) -> np.ndarray | None:
+        """The state (n_states, 6) of the filter cascade at ``location`` in ``state``
+        (a view of ``state.filters``), or None where there is no filter."""
+        bank = self._derived.bank
+        if bank is None or location not in bank.rows:
+            return None
+        return state.filters[bank.rows[location][1]]
+
     @property
     def max_current_mA(self) -> float:
         """Servo current at full D/A word [mA] (about 40 mA)."""
@@ -343,11 +407,12 @@ def da_convert(params: ServoParams, U) -> tuple[np.ndarray, np.ndarray]:
     w = np.asarray(U, dtype=float) / params.da_prescale
     if params.quantize_da:
         w = np.trunc(w) + 0.0  # + 0.0 turns trunc's -0.0 into 0.0
-    w = np.clip(w, -params.da_max_word, params.da_max_word)
+    m = float(params.da_max_word)
+    w = np.minimum(np.maximum(w, -m), m)      # np.clip's values at less call overhead
     return w, w * params.da_volts_per_digit
 
 
-@dataclass
+@dataclass(slots=True)
 class PDState:
     """State of the six LegSlave PD controllers.
 
@@ -408,7 +473,7 @@ def pd_step(params: ServoParams, pd: PDState, sample, reference) -> tuple[PDStat
     return PDState(nxt, np.zeros_like(pd.sample_sum), hist, word, volts), True
 
 
-@dataclass
+@dataclass(slots=True)
 class ServoState:
     """Everything about the six legs that changes from tick to tick (at time t_n).
 
@@ -422,21 +487,28 @@ class ServoState:
         Transducer reading of L(t_n) [counts].
     pd : PDState
         LegSlave PD state.
-    ref_filter, vel_filter, acc_filter : ndarray, shape (n_states, 6), or None
-        State of the (cascaded) filter at each location; None where there is none.
+    filters : ndarray, shape (n_states, 6), or None
+        States of the filters at every location, stacked (reference, velocity,
+        acceleration; :meth:`ServoParams.filter_state` gives one location's rows); None
+        without filters.
+    current_mA : ndarray, shape (6,)
+        Servo-valve current of the D/A output the PD holds [mA] (``4 mA/V * pd.volts``).
+    speed : ndarray, shape (6,)
+        The valve's commanded speed ``K i`` for that current [m/s]. These two are
+        functions of ``pd.volts``, kept so that a tick without a PD update does not
+        recompute them.
     """
 
     length: np.ndarray
     velocity: np.ndarray
     counts: np.ndarray
     pd: PDState
-    ref_filter: np.ndarray | None
-    vel_filter: np.ndarray | None
-    acc_filter: np.ndarray | None
+    filters: np.ndarray | None
+    current_mA: np.ndarray
+    speed: np.ndarray
 
 
-@dataclass(frozen=True)
-class ServoOutputs:
+class ServoOutputs(NamedTuple):
     """Outputs of one tick, all shape (6,), at the tick end t_{n+1} unless stated.
 
     Attributes
@@ -509,20 +581,32 @@ def rest_state(params: ServoParams, command_counts) -> ServoState:
         da_word=zero.copy(),
         volts=zero.copy(),
     )
-    ref = None if d.ref is None else _flt.rest_state(d.ref, c)
-    vel = None if d.vel is None else _flt.rest_state(d.vel, zero)
-    acc = None if d.acc is None else _flt.rest_state(d.acc, zero)
-    return ServoState(L, zero.copy(), s, pd, ref, vel, acc)
+    bank = d.bank
+    X = None
+    if bank is not None:
+        X = np.zeros((bank.n, N_LEGS))
+        for loc, filt, u in (("reference", d.ref, c), ("velocity", d.vel, zero), ("acceleration", d.acc, zero)):
+            if filt is not None:
+                X[bank.rows[loc][1]] = _flt.rest_state(filt, u)
+    i, w = _valve(params, pd.volts)
+    return ServoState(L, zero.copy(), s, pd, X, i, w)
 
 
-def _filter(filt, x, u):
-    """One sample of an optional filter: (new_state, output); no filter passes u through."""
-    if filt is None:
-        return x, u
-    return _flt.filter_step(filt, x, u)
+def _valve(params: ServoParams, volts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Servo current [mA] and the valve's commanded speed K i [m/s] for D/A volts."""
+    i = params.servo_amp_mA_per_V * volts
+    K = np.where(i > 0.0, params.valve_gain_extend_m_s_per_mA, params.valve_gain_retract_m_s_per_mA)
+    return i, K * i
 
 
-def servo_step(params: ServoParams, state: ServoState, command_counts) -> tuple[ServoState, ServoOutputs]:
+def slave_command(params: ServoParams, command_counts) -> np.ndarray:
+    """The leg command as the LegSlave holds it (6,) [counts]: whole counts with
+    ``quantize_command`` (module doc, step 2)."""
+    return _command(params, command_counts)
+
+
+def servo_step(params: ServoParams, state: ServoState, command_counts, *,
+               held: bool = False) -> tuple[ServoState, ServoOutputs]:
     """Advance the six leg loops by one tick (``params.sample_period_s``).
 
     Parameters
@@ -532,6 +616,10 @@ def servo_step(params: ServoParams, state: ServoState, command_counts) -> tuple[
         State at t_n (not modified).
     command_counts : array_like, shape (6,)
         Leg command [counts], held over the tick.
+    held : bool
+        ``command_counts`` is already the command the LegSlave holds
+        (:func:`slave_command`, a float array): a caller that holds one command over
+        many ticks converts it once.
 
     Returns
     -------
@@ -540,34 +628,58 @@ def servo_step(params: ServoParams, state: ServoState, command_counts) -> tuple[
     outputs : ServoOutputs
     """
     d = params._derived
-    c = _command(params, command_counts)
-
-    ref_x, C = _filter(d.ref, state.ref_filter, c)
-    pd, _ = pd_step(params, state.pd, state.counts, C)
-    i = params.servo_amp_mA_per_V * pd.volts
-    K = np.where(i > 0.0, params.valve_gain_extend_m_s_per_mA, params.valve_gain_retract_m_s_per_mA)
-    w = K * i  # commanded speed of the valve [m/s]
+    c = command_counts if held else _command(params, command_counts)
+    bank = d.bank
+    if bank is not None:
+        # every filter's output at t_n (D = 0: it does not depend on this tick's input)
+        Y = bank.C @ state.filters
+        rows = bank.rows
+    ref = None if d.ref is None else rows["reference"][0]
+    C = c if ref is None else Y[ref]
+    pd, updated = pd_step(params, state.pd, state.counts, C)
+    if updated:
+        i, w = _valve(params, pd.volts)
+    else:
+        i, w = state.current_mA, state.speed
 
     L0, v0 = state.length, state.velocity
-    Ad, Bd = d.Ad, d.Bd
-    L = Ad[0, 0] * L0 + Ad[0, 1] * v0 + Bd[0] * w
-    v = Ad[1, 0] * L0 + Ad[1, 1] * v0 + Bd[1] * w
+    if d.unit_Ad:
+        a01, a11, b0, b1 = d.ab
+        L = L0 + a01 * v0 + b0 * w
+        v = a11 * v0 + b1 * w
+    else:
+        Ad, Bd = d.Ad, d.Bd
+        L = Ad[0, 0] * L0 + Ad[0, 1] * v0 + Bd[0] * w
+        v = Ad[1, 0] * L0 + Ad[1, 1] * v0 + Bd[1] * w
     a = (w - v) / params.valve_tau_s
 
-    lo = L < params.leg_min_m
-    hi = L > params.leg_max_m
-    if lo.any() or hi.any():
+    Ls = L.tolist()
+    if min(Ls) < params.leg_min_m or max(Ls) > params.leg_max_m:
+        lo = L < params.leg_min_m
+        hi = L > params.leg_max_m
         stop = lo | hi
         L = np.clip(L, params.leg_min_m, params.leg_max_m)
         v = np.where(stop, 0.0, v)
         a = np.where(stop, 0.0, a)
 
-    s = transducer_counts(params, L)
-    # Fed with the tick-end value, a D = 0 filter returns its output at t_{n+1} for the
-    # inputs held up to t_n; v(t_{n+1}) enters the state and shows from the next tick.
-    vel_x, v_fk = _filter(d.vel, state.vel_filter, v)
-    acc_x, a_fk = _filter(d.acc, state.acc_filter, a)
+    x = (L - params.leg_offset_m) * d.counts_per_m
+    s = np.floor(x + 0.5) if params.quantize_transducer else x    # transducer_counts
+    v_fk, a_fk, X = v, a, None
+    if bank is not None:
+        # Fed with the tick-end value, a D = 0 filter returns its output at t_{n+1} for
+        # the inputs held up to t_n; v(t_{n+1}) enters the state and shows from the next tick.
+        n = bank.n
+        Z = np.empty((n + len(rows), N_LEGS))
+        Z[:n] = state.filters
+        for loc, u in (("reference", c), ("velocity", v), ("acceleration", a)):
+            if loc in rows:
+                Z[n + rows[loc][0]] = u
+        X = bank.M @ Z
+        if d.vel is not None:
+            v_fk = Y[rows["velocity"][0]]
+        if d.acc is not None:
+            a_fk = Y[rows["acceleration"][0]]
 
-    new = ServoState(L, v, s, pd, ref_x, vel_x, acc_x)
+    new = ServoState(L, v, s, pd, X, i, w)
     out = ServoOutputs(s, L, v, a, v_fk, a_fk, pd.da_word, i)
     return new, out

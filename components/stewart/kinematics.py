@@ -47,8 +47,14 @@ Safety quantities (report C, Safety Checks): joint angles (leg axis against the
 base normal at the universal joints and against the platform normal at the
 spherical joints) and the minimum distance between the axes of adjacent legs.
 
-Performance: these run at 2900 Hz inside the actuator FMU; each call builds a
-handful of (6,3)/(6,6) arrays and no Python loops over legs.
+Performance: these run at 2900 Hz inside the actuator FMU, where numpy's cost per
+call, not the arithmetic, sets the price: no Python loops over legs, a handful of
+(6,3)/(6,6) arrays per call, the legs of a pose in one matrix product and the row-wise
+cross products in one einsum. A time loop carries a :class:`PoseSolution` (the pose, its
+legs and the LU factors of its inverse Jacobian) from tick to tick
+(:func:`solve_forward`): Newton's first step reuses the factors, so a tick factorizes one
+6x6 matrix, which then also serves the twist and its derivative
+(:func:`twist_from_leg_rates`, :func:`twist_dot_from_leg_accels`).
 """
 
 from __future__ import annotations
@@ -57,6 +63,7 @@ import math
 from typing import Protocol
 
 import numpy as np
+from scipy.linalg import lapack
 
 from ..frames import euler_rate_matrix, rotation_xyz
 
@@ -66,6 +73,11 @@ __all__ = [
     "leg_vectors",
     "inverse_kinematics",
     "forward_kinematics",
+    "PoseSolution",
+    "pose_solution",
+    "solve_forward",
+    "twist_from_leg_rates",
+    "twist_dot_from_leg_accels",
     "newton_raphson_jacobian",
     "inverse_jacobian",
     "inverse_velocity",
@@ -111,13 +123,20 @@ class KinematicsError(ValueError):
         self.residual = residual
 
 
+#: Levi-Civita symbol: einsum with it is the row-wise cross product in one call, with the
+#: values of the component formula a_1 b_2 - a_2 b_1, ... (products of +-1 and sums with
+#: zeros are exact), at a fraction of the cost of six column products.
+_EPS = np.zeros((3, 3, 3))
+_EPS[0, 1, 2] = _EPS[1, 2, 0] = _EPS[2, 0, 1] = 1.0
+_EPS[0, 2, 1] = _EPS[2, 1, 0] = _EPS[1, 0, 2] = -1.0
+_EPS.setflags(write=False)
+
+
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    # Row-wise cross product of (n,3) arrays; faster than np.cross for small n.
-    out = np.empty_like(a)
-    out[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
-    out[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
-    out[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
-    return out
+    """Row-wise cross product of (n,3) arrays (a (3,) broadcasts)."""
+    if a.ndim == 1:
+        return np.einsum("ijk,j,nk->ni", _EPS, a, b)
+    return np.einsum("ijk,nj,nk->ni", _EPS, a, b)
 
 
 def _legs(geom: PlatformGeometry, pose):
@@ -184,6 +203,236 @@ def newton_raphson_jacobian(geom: PlatformGeometry, pose) -> np.ndarray:
 #: only move a converged pose by noise, so a pose at rest would jitter in its last bits.
 _ROUNDOFF_STEP = 1e-14
 
+#: Largest contraction step_k / step_{k-1} for which Newton-Raphson keeps the Jacobian
+#: factorization of an earlier iterate (a chord step). The error left after a chord step is
+#: about that ratio times the step, so a pose accepted with step <= tol is within 1e-3 tol
+#: (1e-15 m or rad at the default tol: round-off) of the exact Newton iterate; a slower
+#: contraction (a guess far from the solution) refactorizes at the current iterate, which
+#: makes the next step an exact Newton step.
+_CHORD_CONTRACTION = 1e-3
+
+
+class _Platform:
+    """Per-geometry constants of the forward-kinematics loop: P1 = [P_i, 1] (6, 4) and
+    B (6, 3), so that the legs of a pose are one matrix product (:func:`_legs_at`)."""
+
+    __slots__ = ("P1", "B")
+
+    def __init__(self, geom: PlatformGeometry):
+        P = np.asarray(geom.platform_joints, dtype=float)
+        self.P1 = np.ascontiguousarray(np.hstack([P, np.ones((6, 1))]))
+        self.B = np.array(geom.base_joints, dtype=float)
+        self.P1.setflags(write=False)
+        self.B.setflags(write=False)
+
+
+def _legs_at(plat: _Platform, X):
+    """r_i = R P_i (6,3), l_i (6,3) and (cos beta, sin beta, cos gamma, sin gamma) at a pose.
+
+    One product [P_i, 1] @ [[R^T, R^T], [0, p]] gives r_i and r_i + p; l_i = r_i + p - B_i.
+    """
+    x, y, z, a, b, g = X
+    ca, sa = math.cos(a), math.sin(a)
+    cb, sb = math.cos(b), math.sin(b)
+    cg, sg = math.cos(g), math.sin(g)
+    # R = Rz(g) Ry(b) Rx(a) (frames.rotation_xyz); M holds R^T twice and p
+    r00, r01, r02 = cg * cb, cg * sb * sa - sg * ca, cg * sb * ca + sg * sa
+    r10, r11, r12 = sg * cb, sg * sb * sa + cg * ca, sg * sb * ca - cg * sa
+    r20, r21, r22 = -sb, cb * sa, cb * ca
+    M = np.array((r00, r10, r20, r00, r10, r20,
+                  r01, r11, r21, r01, r11, r21,
+                  r02, r12, r22, r02, r12, r22,
+                  0.0, 0.0, 0.0, x, y, z)).reshape(4, 6)
+    Y = plat.P1 @ M
+    return Y[:, :3], Y[:, 3:] - plat.B, (cb, sb, cg, sg)
+
+
+class PoseSolution:
+    """A platform pose with its legs and the LU factors of its inverse Jacobian.
+
+    What forward velocity and acceleration need at the pose, and the Jacobian the next
+    Newton-Raphson (:func:`solve_forward` from this pose) starts with, so a time loop
+    that carries the solution from tick to tick factorizes one 6x6 matrix per tick.
+    Build with :func:`pose_solution` or :func:`solve_forward`; its arrays are not to be
+    modified.
+
+    Attributes
+    ----------
+    pose : ndarray, (6,)
+        x, y, z [m], alpha, beta, gamma [rad].
+    r : ndarray, (6,3)
+        r_i = R P_i, m.
+    l : ndarray, (6,3)
+        Leg vectors l_i = p + R P_i - B_i, m.
+    length_sq, length : ndarray, (6,)
+        |l_i|^2 [m^2] and |l_i| [m].
+    M : ndarray, (6,6)
+        Rows (l_i, r_i x l_i) = |l_i| times the rows of the inverse Jacobian (``J``).
+    lu, piv : ndarray or None
+        LAPACK getrf factors of ``M``; None when it is singular.
+    euler : tuple of 4 floats
+        (cos beta, sin beta, cos gamma, sin gamma), the entries of E(Theta)
+        (:func:`..frames.euler_rate_matrix`).
+    """
+
+    __slots__ = ("pose", "r", "l", "length_sq", "length", "M", "lu", "piv", "euler", "platform")
+
+    def __init__(self, pose, r, l, length_sq, length, M, lu, piv, euler, platform):
+        self.pose = pose
+        self.r = r
+        self.l = l
+        self.length_sq = length_sq
+        self.length = length
+        self.M = M
+        self.lu = lu
+        self.piv = piv
+        self.euler = euler
+        self.platform = platform
+
+    @property
+    def J(self) -> np.ndarray:
+        """Inverse Jacobian (6,6), rows (u_i, r_i x u_i) (:func:`inverse_jacobian`)."""
+        return self.M / self.length[:, None]
+
+
+def _solution(plat: _Platform, pose: np.ndarray, r: np.ndarray, l: np.ndarray, s2: np.ndarray,
+              euler: tuple) -> PoseSolution:
+    # The rows of J^-1 scaled by |l_i|: (l_i, r_i x l_i). Scaling rows changes no solution
+    # of the systems solved with it and saves the divisions; Fortran order lets getrf
+    # factorize it in place of a copy.
+    M = np.empty((6, 6), order="F")
+    M[:, :3] = l
+    np.einsum("ijk,nj,nk->ni", _EPS, r, l, out=M[:, 3:])
+    lu, piv, info = lapack.dgetrf(M)
+    if info != 0:
+        lu = piv = None
+    return PoseSolution(pose, r, l, s2, np.sqrt(s2), M, lu, piv, euler, plat)
+
+
+def pose_solution(geom: PlatformGeometry, pose) -> PoseSolution:
+    """The legs and the factorized inverse Jacobian at a pose.
+
+    Parameters
+    ----------
+    geom : PlatformGeometry
+    pose : array_like, (6,), m and rad
+
+    Returns
+    -------
+    PoseSolution
+    """
+    pose = np.array(pose, dtype=float)
+    if pose.shape != (6,):
+        raise ValueError(f"pose must have shape (6,), got {pose.shape}")
+    plat = _Platform(geom)
+    r, l, euler = _legs_at(plat, pose.tolist())
+    return _solution(plat, pose, r, l, (l * l).sum(1), euler)
+
+
+def _check_lengths(lengths) -> np.ndarray:
+    L = np.asarray(lengths, dtype=float)
+    if L.shape == (6,):
+        Ls = L.tolist()
+        # min > 0 refuses non-positive lengths; a finite sum refuses inf and nan
+        if min(Ls) > 0.0 and math.isfinite(sum(Ls)):
+            return L
+    raise KinematicsError(f"forward kinematics needs 6 finite positive leg lengths, got {L!r}")
+
+
+def solve_forward(geom: PlatformGeometry, lengths, start: PoseSolution, tol: float = 1e-12,
+                  max_iter: int = 50) -> PoseSolution:
+    """Pose from leg lengths by Newton-Raphson from a solved pose (report eqs (2.22)-(2.23)).
+
+    The engine of :func:`forward_kinematics`. Newton's Jacobian is the inverse Jacobian in
+    disguise, J_NR = 2 diag(|l_i|) J^-1 diag(I, E(Theta)) = 2 M diag(I, E), so a step
+    solves with the LU factors of M that ``start`` (a solution at the guess) carries: no
+    Jacobian to build or factorize for the first, exact Newton step. Later steps keep
+    those factors (chord steps) while the steps contract by at least
+    ``_CHORD_CONTRACTION`` per iteration, and refactorize at the current iterate
+    otherwise; a pose is accepted when its step is <= ``tol`` and either exact or
+    contracted that fast, so it is the Newton pose to round-off. In a 2900 Hz loop from
+    the previous tick's solution the platform moves less than a micrometre per tick and
+    two steps (one exact, one chord) converge.
+
+    Parameters
+    ----------
+    geom : PlatformGeometry
+        The geometry ``start`` was solved for.
+    lengths : array_like, (6,)
+        Leg lengths, m.
+    start : PoseSolution
+        The guess and its factors (:func:`pose_solution`, or the previous solve).
+    tol : float
+        Converged when the largest Newton step component is <= tol (m or rad).
+    max_iter : int
+        Iteration limit.
+
+    Returns
+    -------
+    PoseSolution
+        At the converged pose; ``start`` itself when it already solves the lengths to
+        round-off (a step <= ``_ROUNDOFF_STEP``), so forward kinematics is idempotent.
+
+    Raises
+    ------
+    KinematicsError
+        As :func:`forward_kinematics`.
+    """
+    L = _check_lengths(lengths)
+    L2 = L * L
+    plat = start.platform
+    here = ref = start            # the solution at the current iterate; the one whose factors are used
+    X = start.pose.tolist()
+    r, l, s2, euler = start.r, start.l, start.length_sq, start.euler
+    fresh = True                  # ref is at X: the step is an exact Newton step
+    prev = math.inf
+    step = float("nan")
+    f = s2 - L2
+    for _ in range(max_iter):
+        if ref.lu is None or ref.euler[0] == 0.0:
+            res = float(np.max(np.abs(f)))
+            raise KinematicsError(
+                f"forward kinematics: J_NR singular at pose {ref.pose.tolist()}; "
+                f"residual max|f_i| = {res:.3e} m^2",
+                res,
+            )
+        # 2 M (dp, E dTheta) = f, then E dTheta -> dTheta in closed form
+        # (E = [[cg cb, -sg, 0], [sg cb, cg, 0], [-sb, 0, 1]], det E = cos beta).
+        y0, y1, y2, y3, y4, y5 = lapack.dgetrs(ref.lu, ref.piv, f)[0].tolist()
+        cb, sb, cg, sg = ref.euler
+        y0 *= 0.5
+        y1 *= 0.5
+        y2 *= 0.5
+        d3 = 0.5 * (cg * y3 + sg * y4) / cb
+        d4 = 0.5 * (cg * y4 - sg * y3)
+        d5 = 0.5 * y5 + sb * d3
+        step = max(abs(y0), abs(y1), abs(y2), abs(d3), abs(d4), abs(d5))
+        if not math.isfinite(y0 + y1 + y2 + d3 + d4 + d5):
+            step = float("nan")
+            break
+        if step <= _ROUNDOFF_STEP:
+            # already a solution to round-off: unchanged, so FK is idempotent
+            return here if here is not None else _solution(plat, np.array(X), r, l, s2, euler)
+        X = [X[0] - y0, X[1] - y1, X[2] - y2, X[3] - d3, X[4] - d4, X[5] - d5]
+        r, l, euler = _legs_at(plat, X)
+        s2 = (l * l).sum(1)
+        if step <= tol and (fresh or step <= _CHORD_CONTRACTION * prev):
+            return _solution(plat, np.array(X), r, l, s2, euler)
+        if step > _CHORD_CONTRACTION * prev:
+            here = ref = _solution(plat, np.array(X), r, l, s2, euler)
+            fresh = True
+        else:
+            here = None
+            fresh = False
+        prev = step
+        f = s2 - L2
+    res = float(np.max(np.abs(f)))
+    raise KinematicsError(
+        f"forward kinematics did not converge in {max_iter} iterations: "
+        f"residual max|f_i| = {res:.3e} m^2, last step {step:.3e}",
+        res,
+    )
+
 
 def forward_kinematics(
     geom: PlatformGeometry, lengths, guess=None, tol: float = 1e-12, max_iter: int = 50
@@ -197,10 +446,13 @@ def forward_kinematics(
         Leg lengths, m.
     guess : array_like, (6,), optional
         Starting pose; ``geom.home_pose`` if None. In a time loop pass the
-        previous pose (2-3 iterations instead of 5-7).
+        previous pose (2-3 iterations instead of 5-7), or carry the
+        :class:`PoseSolution` and call :func:`solve_forward`, which also keeps the
+        factorized Jacobian.
     tol : float
-        Converged when the largest Newton step component is <= tol (m or rad).
-        Newton converges quadratically, so the pose error is then far below tol.
+        Converged when the largest Newton step component is <= tol (m or rad), taken
+        with a fresh Jacobian or after a contraction by 1e-3 (:func:`solve_forward`),
+        so the pose error is then far below tol.
         A guess that already solves the constraints to round-off is returned
         unchanged, so ``forward_kinematics(geom, L, guess=forward_kinematics(geom, L))``
         is exactly its guess.
@@ -217,41 +469,9 @@ def forward_kinematics(
         Lengths not finite/positive, J_NR singular, or no convergence within
         ``max_iter``; the message and ``.residual`` give max |f_i| in m^2.
     """
-    L = np.asarray(lengths, dtype=float)
-    if L.shape != (6,) or not np.all(np.isfinite(L)) or np.any(L <= 0.0):
-        raise KinematicsError(f"forward kinematics needs 6 finite positive leg lengths, got {L!r}")
-    L2 = L * L
-    X = np.array(geom.home_pose if guess is None else guess, dtype=float)
-    J = np.empty((6, 6))
-    res = float("nan")
-    step = float("nan")
-    for _ in range(max_iter):
-        R, r, l = _legs(geom, X)
-        f = np.sum(l * l, axis=1) - L2
-        res = float(np.max(np.abs(f)))
-        J[:, :3] = 2.0 * l
-        J[:, 3:] = 2.0 * (_cross(r, l) @ euler_rate_matrix(X[3:6]))
-        try:
-            dX = np.linalg.solve(J, f)
-        except np.linalg.LinAlgError:
-            raise KinematicsError(
-                f"forward kinematics: J_NR singular at pose {X.tolist()}; "
-                f"residual max|f_i| = {res:.3e} m^2",
-                res,
-            ) from None
-        step = float(np.max(np.abs(dX)))
-        if not math.isfinite(step):
-            break
-        if step <= _ROUNDOFF_STEP:
-            return X  # already a solution to round-off: unchanged, so FK is idempotent
-        X -= dX
-        if step <= tol:
-            return X
-    raise KinematicsError(
-        f"forward kinematics did not converge in {max_iter} iterations: "
-        f"residual max|f_i| = {res:.3e} m^2, last step {step:.3e}",
-        res,
-    )
+    L = _check_lengths(lengths)
+    start = pose_solution(geom, geom.home_pose if guess is None else guess)
+    return solve_forward(geom, L, start, tol, max_iter).pose.copy()
 
 
 def inverse_jacobian(geom: PlatformGeometry, pose) -> np.ndarray:
@@ -267,12 +487,7 @@ def inverse_jacobian(geom: PlatformGeometry, pose) -> np.ndarray:
     ndarray, (6,6); row i = (u_i, r_i x u_i), u_i unit leg vector, r_i = R P_i;
     columns 0-2 dimensionless, 3-5 m/rad.
     """
-    _, r, l = _legs(geom, pose)
-    u = l / np.sqrt(np.sum(l * l, axis=1))[:, None]
-    J = np.empty((6, 6))
-    J[:, :3] = u
-    J[:, 3:] = _cross(r, u)
-    return J
+    return np.ascontiguousarray(pose_solution(geom, pose).J)
 
 
 def inverse_velocity(geom: PlatformGeometry, pose, twist) -> np.ndarray:
@@ -292,11 +507,65 @@ def inverse_velocity(geom: PlatformGeometry, pose, twist) -> np.ndarray:
     return inverse_jacobian(geom, pose) @ np.asarray(twist, dtype=float)
 
 
-def _solve(A: np.ndarray, b: np.ndarray, what: str) -> np.ndarray:
-    try:
-        return np.linalg.solve(A, b)
-    except np.linalg.LinAlgError:
-        raise KinematicsError(f"{what}: inverse Jacobian singular") from None
+def _solve(sol: PoseSolution, b: np.ndarray, what: str) -> np.ndarray:
+    """x with J^-1 x = b, solved as M x = |l| b (M = diag(|l|) J^-1)."""
+    if sol.lu is None:
+        raise KinematicsError(f"{what}: inverse Jacobian singular")
+    return lapack.dgetrs(sol.lu, sol.piv, sol.length * b)[0]
+
+
+def twist_from_leg_rates(sol: PoseSolution, lengths_dot) -> np.ndarray:
+    """Twist from leg rates at a solved pose (report eq (2.24)): J^-1 twist = Ldot.
+
+    Parameters
+    ----------
+    sol : PoseSolution
+    lengths_dot : array_like, (6,), m/s
+
+    Returns
+    -------
+    twist : ndarray, (6,), (v [m/s], omega [rad/s]) in {I}.
+    """
+    return _solve(sol, np.asarray(lengths_dot, dtype=float), "forward velocity")
+
+
+def _accel_c(sol: PoseSolution, twist) -> np.ndarray:
+    """The velocity-product term c of the acceleration relation, (6,), m/s^2.
+
+    J^-1 twist_dot = Lddot + c, c_i = (Ldot_i^2 - |ldot_i|^2 - l_i.(w x (w x r_i))) / L_i.
+    """
+    twist = np.asarray(twist, dtype=float)
+    r, l, L = sol.r, sol.l, sol.length
+    vx, vy, vz, wx, wy, wz = twist.tolist()
+    # w x r_i = skew(w) r_i and w x (w x r_i) = (w w^T - |w|^2 I) r_i, as rows: one product
+    # r @ [skew(w)^T, w w^T - |w|^2 I]
+    w2 = wx * wx + wy * wy + wz * wz
+    W = np.array((0.0, wz, -wy, wx * wx - w2, wx * wy, wx * wz,
+                  -wz, 0.0, wx, wy * wx, wy * wy - w2, wy * wz,
+                  wy, -wx, 0.0, wz * wx, wz * wy, wz * wz - w2)).reshape(3, 6)
+    Y = r @ W
+    ldot = Y[:, :3] + (vx, vy, vz)
+    # Ldot_i = u_i . ldot_i = (l_i . v + (r_i x l_i) . w) / L_i: M's rows are (l_i, r_i x l_i)
+    Ld = (sol.M @ twist) / L
+    return (Ld * Ld - (ldot * ldot + l * Y[:, 3:]).sum(1)) / L
+
+
+def twist_dot_from_leg_accels(sol: PoseSolution, twist, lengths_ddot) -> np.ndarray:
+    """Twist derivative from leg accelerations at a solved pose (report eqs (2.32)-(2.34)).
+
+    Parameters
+    ----------
+    sol : PoseSolution
+    twist : array_like, (6,)
+        (v, omega) in {I} (e.g. from :func:`twist_from_leg_rates`).
+    lengths_ddot : array_like, (6,), m/s^2
+
+    Returns
+    -------
+    twist_dot : ndarray, (6,), (a [m/s^2], omega_dot [rad/s^2]) in {I}.
+    """
+    return _solve(sol, np.asarray(lengths_ddot, dtype=float) + _accel_c(sol, twist),
+                  "forward acceleration")
 
 
 def forward_velocity(geom: PlatformGeometry, pose, lengths_dot) -> np.ndarray:
@@ -313,31 +582,7 @@ def forward_velocity(geom: PlatformGeometry, pose, lengths_dot) -> np.ndarray:
     -------
     twist : ndarray, (6,), (v [m/s], omega [rad/s]) in {I}.
     """
-    return _solve(
-        inverse_jacobian(geom, pose), np.asarray(lengths_dot, dtype=float), "forward velocity"
-    )
-
-
-def _accel_terms(geom: PlatformGeometry, pose, twist):
-    """Inverse Jacobian and the velocity-product term c of the acceleration relation.
-
-    J^-1 twist_dot = Lddot + c, c_i = (Ldot_i^2 - |ldot_i|^2 - l_i.(w x (w x r_i))) / L_i.
-    """
-    twist = np.asarray(twist, dtype=float)
-    _, r, l = _legs(geom, pose)
-    L = np.sqrt(np.sum(l * l, axis=1))
-    u = l / L[:, None]
-    v = twist[0:3]
-    w = np.broadcast_to(twist[3:6], (6, 3))
-    wr = _cross(w, r)
-    ldot = v + wr
-    Ld = np.sum(u * ldot, axis=1)
-    wwr = _cross(w, wr)
-    c = (Ld * Ld - np.sum(ldot * ldot, axis=1) - np.sum(l * wwr, axis=1)) / L
-    J = np.empty((6, 6))
-    J[:, :3] = u
-    J[:, 3:] = _cross(r, u)
-    return J, c
+    return twist_from_leg_rates(pose_solution(geom, pose), lengths_dot)
 
 
 def inverse_acceleration(geom: PlatformGeometry, pose, twist, twist_dot) -> np.ndarray:
@@ -356,8 +601,8 @@ def inverse_acceleration(geom: PlatformGeometry, pose, twist, twist_dot) -> np.n
     -------
     ndarray, (6,), m/s^2.
     """
-    J, c = _accel_terms(geom, pose, twist)
-    return J @ np.asarray(twist_dot, dtype=float) - c
+    sol = pose_solution(geom, pose)
+    return sol.J @ np.asarray(twist_dot, dtype=float) - _accel_c(sol, twist)
 
 
 def forward_acceleration(geom: PlatformGeometry, pose, twist, lengths_ddot) -> np.ndarray:
@@ -375,8 +620,7 @@ def forward_acceleration(geom: PlatformGeometry, pose, twist, lengths_ddot) -> n
     -------
     twist_dot : ndarray, (6,), (a [m/s^2], omega_dot [rad/s^2]) in {I}.
     """
-    J, c = _accel_terms(geom, pose, twist)
-    return _solve(J, np.asarray(lengths_ddot, dtype=float) + c, "forward acceleration")
+    return twist_dot_from_leg_accels(pose_solution(geom, pose), twist, lengths_ddot)
 
 
 def joint_angles(geom: PlatformGeometry, pose) -> tuple[np.ndarray, np.ndarray]:

@@ -133,6 +133,51 @@ def test_forward_kinematics_is_idempotent():
         assert np.array_equal(kin.forward_kinematics(GEOM, L, guess=x), x)
 
 
+def _fast_motion(n_ticks):
+    """Poses at 2900 Hz of a motion at up to 0.5 m/s and 1 rad/s (faster than the legs'
+    saturated 1.2 / 0.78 m/s allow for long): sines on every axis."""
+    t = np.arange(n_ticks)[:, None] / 2900.0
+    amp = np.array([0.08, 0.06, 0.05, 0.15, 0.12, 0.18])
+    freq = np.array([1.0, 1.3, 1.6, 0.9, 1.1, 0.8])
+    return HOME + amp * np.sin(2 * np.pi * freq * t + np.arange(6))
+
+
+def test_solve_forward_carried_through_a_fast_motion_is_the_pose_to_round_off(monkeypatch):
+    """A 2900 Hz loop that carries the PoseSolution: the first step of every tick uses the
+    previous tick's factors and later ones keep them (chord steps) while they contract by
+    1e-3; the result is the pose whose lengths it was given to 2e-14 m / rad. That bound:
+    IK rounds the lengths to ~2e-16 m and FK amplifies it by ||J_NR^-1 2 L|| <~ 30 here;
+    exact Newton from other guesses spreads over 1e-14 as well (its result depends on
+    the guess in its last bits). One factorization per tick, at the solution."""
+    poses = _fast_motion(2900)
+    calls = {"getrf": 0}
+    getrf = kin.lapack.dgetrf
+
+    def counting(*a, **k):
+        calls["getrf"] += 1
+        return getrf(*a, **k)
+
+    sol = kin.pose_solution(GEOM, poses[0])
+    monkeypatch.setattr(kin.lapack, "dgetrf", counting)
+    worst = 0.0
+    for x in poses[1:]:
+        sol = kin.solve_forward(GEOM, kin.inverse_kinematics(GEOM, x), sol)
+        worst = max(worst, float(np.max(np.abs(sol.pose - x))))
+    assert worst <= 2e-14
+    assert calls["getrf"] <= len(poses) - 1
+    # the same lengths again: the solution itself, unchanged (a pose at rest does not jitter)
+    assert kin.solve_forward(GEOM, kin.inverse_kinematics(GEOM, sol.pose), sol) is sol
+
+
+def test_solve_forward_from_a_far_guess_refactorizes_and_converges():
+    # From home to a pose 0.2 m and 0.3 rad away the chord steps contract slowly: the
+    # solver refactorizes and converges as Newton does.
+    x = HOME + np.array([0.2, -0.1, 0.1, 0.3, 0.2, -0.3])
+    sol = kin.solve_forward(GEOM, kin.inverse_kinematics(GEOM, x), kin.pose_solution(GEOM, HOME))
+    np.testing.assert_allclose(sol.pose, x, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(sol.J, kin.inverse_jacobian(GEOM, sol.pose))
+
+
 def test_forward_kinematics_reports_non_convergence():
     L = kin.inverse_kinematics(GEOM, HOME + np.array([0.2, -0.1, 0.1, 0.3, 0.2, -0.3]))
     with pytest.raises(kin.KinematicsError, match="residual") as info:
