@@ -64,6 +64,9 @@ def _cmd_validate(args) -> int:
     sc = _load(args)
     print(f"{sc.path}: OK ({len(sc.instances)} instances, {len(sc.connections)} connections, "
           f"{sc.n_ticks} ticks of {sc.base_step} s)")
+    from .emulation import scenario_verdicts
+    for name, verdict in scenario_verdicts(sc).items():
+        print(f"{name}: emulated modes (appendix E rule): {verdict}")
     return 0
 
 

@@ -72,3 +72,10 @@ def test_a_mode_with_its_sign_flipped_is_the_same_mode():
     assert sc.disagreements(replace(data, phi=phi), data) == []
     phi[0, 1] *= 1.01
     assert sc.disagreements(replace(data, phi=phi), data) == ["mode 2 shape at the end effector differs"]
+
+
+def test_validate_prints_the_rules_verdict_for_an_emulation(capsys):
+    from ves_cosim.cli import main
+    assert main(["validate", str(SCENARIO_DIR / "srms_capture_doss_ves.toml")]) == 0
+    out = capsys.readouterr().out
+    assert "controller: emulated modes (appendix E rule): 2 of 138 modes" in out and "-> stable" in out
