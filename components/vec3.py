@@ -1,10 +1,12 @@
 """3-vector algebra on tuples of plain floats, for the 2900 Hz loops.
 
 On 3-vectors numpy's per-call overhead (dispatch and allocation of every small array)
-costs far more than the arithmetic, so the hardware-rate recursions (Newton-Euler of
-:mod:`.robot.dynamics`, the robot on the platform of :mod:`.robot.core`) work on tuples
-of floats with these helpers. Matrices are tuples of three row tuples. Every function
-takes any indexable of floats and returns tuples.
+costs far more than the arithmetic, so code on 3-vectors works on tuples of floats with
+these helpers. The hardware-rate recursions (Newton-Euler of :mod:`.robot.dynamics`, the
+robot on the platform of :mod:`.robot.core`) write these operations out in place, in the
+same order: there even a Python function call per operation costs more than its
+arithmetic. Matrices are tuples of three row tuples. Every function takes any indexable
+of floats and returns tuples.
 """
 from __future__ import annotations
 

@@ -36,8 +36,13 @@ sampled at t) and evaluates the robot at t + h, computed once from t and h: time
 never accumulated.
 
 Cost: the plates are precomputed as one rigid body in :class:`RobotParams`, and the
-per-call work (Newton-Euler, the mass properties, the plates) runs on plain floats
-(:mod:`..vec3`); ``analysis/robot_cost.py`` and ``benchmarks/`` measure it.
+per-call work (Newton-Euler, the mass properties, the plates, the trajectory) runs on
+plain floats with the 3-vector algebra written out (a function call per 3-vector
+operation cost more than its arithmetic). The mass properties are composite bodies
+(:func:`.model.mass_properties_floats`) whose part beyond the last joint that moved the
+state keeps from the previous step (joints that hold cost nothing); the plates' terms
+are skipped when they have no mass, the static wrench when gravity is off (both are
+exact zeros then). ``analysis/robot_cost.py`` and ``benchmarks/`` measure it.
 """
 from __future__ import annotations
 
@@ -47,12 +52,12 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..frames import rotate_wrench_tuple, rotation_xyz, shift_wrench_tuple
+from ..frames import rotate_wrench_tuple, shift_wrench_tuple
 from ..stewart.mounting import Mounting, load_mounting
-from ..vec3 import as_tuple, as_tuple33, cross, mat_t_vec, mat_vec, point_acceleration
-from .dynamics import STANDARD_GRAVITY, gravity_wrench, newton_euler
-from .model import RobotModel, inertia_to_vector, load_robot, mass_properties
-from .trajectory import JointTrajectory, evaluate, hold, make_trajectory
+from ..vec3 import as_tuple, as_tuple33
+from .dynamics import STANDARD_GRAVITY, gravity_wrench, newton_euler_floats
+from .model import RobotModel, load_robot, mass_properties_floats
+from .trajectory import JointTrajectory, evaluate_floats, hold, make_trajectory
 
 __all__ = ["RobotParams", "RobotInputs", "RobotState", "RobotOutputs", "make_params",
            "initial_state", "step", "outputs_at"]
@@ -110,6 +115,7 @@ class RobotParams:
     gravity: bool = True
     # Precomputed (plain floats, see dynamics.py on cost).
     _plates: tuple = field(init=False, repr=False)
+    _plates_massless: bool = field(init=False, repr=False)
 
     def __post_init__(self):
         if not isinstance(self.model, RobotModel):
@@ -138,6 +144,8 @@ class RobotParams:
             float(m), as_tuple(c), as_tuple33(inertia), as_tuple(r_f), as_tuple(r_f - s),
             as_tuple(c - s), as_tuple33(R_SP),
         ))
+        # massless plates (zero mass and inertia) add exactly nothing: outputs_at skips them
+        object.__setattr__(self, "_plates_massless", bool(m == 0.0 and not np.any(inertia)))
 
     @property
     def plate_masses_kg(self) -> tuple[float, float]:
@@ -197,19 +205,24 @@ class RobotInputs(NamedTuple):
 
 @dataclass(frozen=True)
 class RobotState:
-    """State of the robot core: only the time its outputs are valid at (module doc).
+    """State of the robot core: the time its outputs are valid at (module doc).
 
     Attributes
     ----------
     time_s : float
         s; t + h after a step from t, computed once from the inputs' start time.
+    mass_cache : tuple or None
+        The composite bodies of the mass properties at that time
+        (:func:`.model.mass_properties_floats`): the next step recomputes only those
+        beyond the last joint that moved. A cache, not physics: the outputs do not depend
+        on it.
     """
 
     time_s: float
+    mass_cache: tuple | None = field(default=None, compare=False, repr=False)
 
 
-@dataclass(frozen=True, eq=False)
-class RobotOutputs:
+class RobotOutputs(NamedTuple):
     """Outputs of the robot core (DESIGN 5 robot FMU outputs).
 
     Attributes
@@ -247,11 +260,13 @@ class RobotOutputs:
     inertia: np.ndarray
 
 
-def _vec6(name, v):
+def _vec6(name, v) -> list:
+    if v.__class__ is np.ndarray and v.shape == (6,) and v.dtype == np.float64:
+        return v.tolist()
     a = np.asarray(v, dtype=float)
     if a.shape != (6,):
         raise ValueError(f"{name} must have shape (6,), got {a.shape}")
-    return a
+    return a.tolist()
 
 
 def initial_state(params: RobotParams, inputs: RobotInputs) -> tuple[RobotState, RobotOutputs]:
@@ -269,8 +284,9 @@ def initial_state(params: RobotParams, inputs: RobotInputs) -> tuple[RobotState,
     outputs : RobotOutputs
         At ``inputs.time_s``.
     """
-    out = outputs_at(params, inputs.time_s, inputs.base_pose, inputs.base_twist, inputs.base_twist_dot)
-    return RobotState(inputs.time_s), out
+    out, cache = _outputs(params, inputs.time_s, inputs.base_pose, inputs.base_twist,
+                          inputs.base_twist_dot, None)
+    return RobotState(inputs.time_s, cache), out
 
 
 def step(params: RobotParams, state: RobotState, inputs: RobotInputs,
@@ -281,7 +297,8 @@ def step(params: RobotParams, state: RobotState, inputs: RobotInputs,
     ----------
     params : RobotParams
     state : RobotState
-        State at t (its time is not read: the inputs carry t, so time never accumulates).
+        State at t (its time is not read: the inputs carry t, so time never accumulates;
+        not modified).
     inputs : RobotInputs
         Start time t and the base motion sampled at t, held over the step.
     h : float
@@ -295,8 +312,9 @@ def step(params: RobotParams, state: RobotState, inputs: RobotInputs,
         The joint state at t + h on the base motion sampled at t.
     """
     t1 = inputs.time_s + h
-    out = outputs_at(params, t1, inputs.base_pose, inputs.base_twist, inputs.base_twist_dot)
-    return RobotState(t1), out
+    out, cache = _outputs(params, t1, inputs.base_pose, inputs.base_twist, inputs.base_twist_dot,
+                          state.mass_cache)
+    return RobotState(t1, cache), out
 
 
 def outputs_at(params: RobotParams, t: float, platform_pose, twist, twist_dot) -> RobotOutputs:
@@ -321,42 +339,78 @@ def outputs_at(params: RobotParams, t: float, platform_pose, twist, twist_dot) -
     -------
     RobotOutputs
     """
-    pose = _vec6("platform_pose", platform_pose)
-    tw = _vec6("twist", twist)
-    twd = _vec6("twist_dot", twist_dot)
-    mplate, cplate, Iplate, r_f, r_fs, r_cs, R_SP = params._plates
-    R = as_tuple33(rotation_xyz(pose[3:6]))         # {P} -> {I}
-    # Everything in {P} axes (= {F} axes).
-    w = mat_t_vec(R, as_tuple(tw[3:6]))
-    dw = mat_t_vec(R, as_tuple(twd[3:6]))
-    aP = mat_t_vec(R, as_tuple(twd[0:3]))
-    g = mat_t_vec(R, (0.0, 0.0, -STANDARD_GRAVITY)) if params.gravity else (0.0, 0.0, 0.0)
+    return _outputs(params, t, platform_pose, twist, twist_dot, None)[0]
 
-    q, qd, qdd = evaluate(params.trajectory, t)
-    aF = point_acceleration(dw, w, r_f, aP)
-    tau, wb = newton_euler(params.model, q, qd, qdd, w, dw, aF, g)
 
-    # Plates (one rigid body with {P}): the force they exert on the load cells is
-    # m (g - a_c); the moment about their centre is -(I dw + w x I w).
-    ac = point_acceleration(dw, w, cplate, aP)
-    Iw, Idw = mat_vec(Iplate, w), mat_vec(Iplate, dw)
-    gy = cross(w, Iw)
-    plates = (mplate * (g[0] - ac[0]), mplate * (g[1] - ac[1]), mplate * (g[2] - ac[2]),
-              -(Idw[0] + gy[0]), -(Idw[1] + gy[1]), -(Idw[2] + gy[2]))
+def _outputs(params: RobotParams, t: float, platform_pose, twist, twist_dot, cache):
+    """:func:`outputs_at` and the mass-property cache for the next call.
+
+    Plain floats throughout, the 3-vector algebra (``..vec3``'s R^T v, point
+    accelerations, I w) written out in their order; a function call per 3-vector
+    operation cost more than its arithmetic at 2900 Hz. Wrenches move and turn only
+    through :func:`..frames.shift_wrench_tuple` and :func:`..frames.rotate_wrench_tuple`.
+    """
+    _, _, _, al, be, ga = _vec6("platform_pose", platform_pose)
+    _, _, _, ox, oy, oz = _vec6("twist", twist)
+    lx, ly, lz, ex, ey, ez = _vec6("twist_dot", twist_dot)
+    mplate, (cpx, cpy, cpz), Iplate, (rfx, rfy, rfz), r_fs, r_cs, R_SP = params._plates
+    # R = Rz(gamma) Ry(beta) Rx(alpha): {P} -> {I} (frames.rotation_xyz)
+    ca, sa = math.cos(al), math.sin(al)
+    cb, sb = math.cos(be), math.sin(be)
+    cg, sg = math.cos(ga), math.sin(ga)
+    R00, R01, R02 = cg * cb, cg * sb * sa - sg * ca, cg * sb * ca + sg * sa
+    R10, R11, R12 = sg * cb, sg * sb * sa + cg * ca, sg * sb * ca - cg * sa
+    R20, R21, R22 = -sb, cb * sa, cb * ca
+    # Everything in {P} axes (= {F} axes): R^T v.
+    w = (R00 * ox + R10 * oy + R20 * oz, R01 * ox + R11 * oy + R21 * oz, R02 * ox + R12 * oy + R22 * oz)
+    dw = (R00 * ex + R10 * ey + R20 * ez, R01 * ex + R11 * ey + R21 * ez, R02 * ex + R12 * ey + R22 * ez)
+    aP = (R00 * lx + R10 * ly + R20 * lz, R01 * lx + R11 * ly + R21 * lz, R02 * lx + R12 * ly + R22 * lz)
+    gravity = params.gravity
+    if gravity:
+        mg = -STANDARD_GRAVITY
+        g = (R00 * 0.0 + R10 * 0.0 + R20 * mg, R01 * 0.0 + R11 * 0.0 + R21 * mg,
+             R02 * 0.0 + R12 * 0.0 + R22 * mg)
+    else:
+        g = (0.0, 0.0, 0.0)
+    w0, w1, w2 = w
+    d0, d1, d2 = dw
+
+    q, qd, qdd = evaluate_floats(params.trajectory, t)
+    # flange acceleration: dw x r + w x (w x r) + a_P, r = r_F
+    u0, u1, u2 = w1 * rfz - w2 * rfy, w2 * rfx - w0 * rfz, w0 * rfy - w1 * rfx
+    aF = (d1 * rfz - d2 * rfy + (w1 * u2 - w2 * u1) + aP[0], d2 * rfx - d0 * rfz + (w2 * u0 - w0 * u2) + aP[1],
+          d0 * rfy - d1 * rfx + (w0 * u1 - w1 * u0) + aP[2])
+    tau, wb = newton_euler_floats(params.model, q, qd, qdd, w, dw, aF, g)
+
     # Both about the {S} origin (robot from the flange, plates from their centre), summed,
     # then in {S} axes.
-    W1 = shift_wrench_tuple(wb.tolist(), r_fs)
-    W2 = shift_wrench_tuple(plates, r_cs)
-    ws = np.array(rotate_wrench_tuple(R_SP, [a + b for a, b in zip(W1, W2)]))
+    W = shift_wrench_tuple(wb, r_fs)
+    if not params._plates_massless:
+        # Plates (one rigid body with {P}): the force they exert on the load cells is
+        # m (g - a_c); the moment about their centre is -(I dw + w x I w).
+        u0, u1, u2 = w1 * cpz - w2 * cpy, w2 * cpx - w0 * cpz, w0 * cpy - w1 * cpx
+        ac0 = d1 * cpz - d2 * cpy + (w1 * u2 - w2 * u1) + aP[0]
+        ac1 = d2 * cpx - d0 * cpz + (w2 * u0 - w0 * u2) + aP[1]
+        ac2 = d0 * cpy - d1 * cpx + (w0 * u1 - w1 * u0) + aP[2]
+        (i00, i01, i02), (i10, i11, i12), (i20, i21, i22) = Iplate
+        j0, j1, j2 = i00 * w0 + i01 * w1 + i02 * w2, i10 * w0 + i11 * w1 + i12 * w2, i20 * w0 + i21 * w1 + i22 * w2
+        k0, k1, k2 = i00 * d0 + i01 * d1 + i02 * d2, i10 * d0 + i11 * d1 + i12 * d2, i20 * d0 + i21 * d1 + i22 * d2
+        plates = (mplate * (g[0] - ac0), mplate * (g[1] - ac1), mplate * (g[2] - ac2),
+                  -(k0 + (w1 * j2 - w2 * j1)), -(k1 + (w2 * j0 - w0 * j2)), -(k2 + (w0 * j1 - w1 * j0)))
+        W = [a + b for a, b in zip(W, shift_wrench_tuple(plates, r_cs))]
+    ws = np.array(rotate_wrench_tuple(R_SP, W))
 
     # Static wrench, report appendix B eq (B.4) with the robot as one rigid body (report
     # C, Gravity Compensation: "the robot is assumed to be a rigid body"): its weight at
-    # its centre of mass plus the plates' weight, about the {S} origin, in {S}.
-    mass, com, inertia = mass_properties(params.model, q)
-    W1 = shift_wrench_tuple(gravity_wrench(mass, as_tuple(com), g), r_fs)
-    W2 = gravity_wrench(mplate, r_cs, g)
-    wst = np.array(rotate_wrench_tuple(R_SP, [a + b for a, b in zip(W1, W2)]))
+    # its centre of mass plus the plates' weight, about the {S} origin, in {S}; zero
+    # without gravity (every term is m times a zero gravity).
+    mass, com, inertia, cache = mass_properties_floats(params.model, q, cache)
+    if gravity:
+        W = shift_wrench_tuple(gravity_wrench(mass, com, g), r_fs)
+        wst = np.array(rotate_wrench_tuple(R_SP, [a + b for a, b in zip(W, gravity_wrench(mplate, r_cs, g))]))
+    else:
+        wst = np.zeros(6)
 
-    return RobotOutputs(wrench_sensor=ws, wrench_base=wb, wrench_static=wst, q=q, qd=qd,
-                        qdd=qdd, tau=tau, mass=mass, com=com,
-                        inertia=inertia_to_vector(inertia))
+    return RobotOutputs(wrench_sensor=ws, wrench_base=np.array(wb), wrench_static=wst, q=np.array(q),
+                        qd=np.array(qd), qdd=np.array(qdd), tau=np.array(tau), mass=mass,
+                        com=np.array(com), inertia=np.array(inertia)), cache

@@ -26,9 +26,10 @@ wrench the robot exerts on its mounting flange, moment about the flange origin, 
 along -z_F gives wrench_base[2] = -m g: the robot pushes the flange down.
 
 Cost: this runs at up to 2900 Hz inside an FMU. On 3-vectors numpy's per-call overhead
-dominates the arithmetic, so the recursion is written in plain Python floats on tuples
-(:mod:`..vec3`) with the model's constants precomputed as floats (``RobotModel._ne``);
-``benchmarks/`` measures it.
+dominates the arithmetic, and so does a Python function call per 3-vector operation, so
+the recursion (:func:`newton_euler_floats`) is written out on plain floats, the
+operations of :mod:`..vec3` in place, with the model's constants precomputed as floats
+per link (``RobotModel._ne_links``); ``benchmarks/`` measures it.
 
 Static wrench (report appendix B, eq (B.4)): :func:`gravity_wrench` is the weight of one
 rigid body about a point, the one formula every static wrench of the project is built
@@ -45,7 +46,7 @@ from ..environment import GRAVITY_M_S2
 from ..vec3 import ZERO, cross, mat_t_vec, mat_vec, point_acceleration
 from .model import RobotModel, mass_properties
 
-__all__ = ["STANDARD_GRAVITY", "newton_euler", "gravity_wrench", "static_wrench"]
+__all__ = ["STANDARD_GRAVITY", "newton_euler", "newton_euler_floats", "gravity_wrench", "static_wrench"]
 
 #: m/s^2 along -Z of {I} (components/environment.py, DESIGN 5).
 STANDARD_GRAVITY = GRAVITY_M_S2
@@ -57,15 +58,6 @@ def _vec3(name: str, v) -> tuple:
     if a.shape != (3,):
         raise ValueError(f"{name} must have shape (3,), got {a.shape}")
     return (float(a[0]), float(a[1]), float(a[2]))
-
-
-def _inertial(m, c, I, w, dw, vd):
-    """Newton F = m vdot_c and Euler N = I dw + w x I w, at the centre of mass."""
-    vc = point_acceleration(dw, w, c, vd)
-    Iw = mat_vec(I, w)
-    Idw = mat_vec(I, dw)
-    g = cross(w, Iw)
-    return (m * vc[0], m * vc[1], m * vc[2]), (Idw[0] + g[0], Idw[1] + g[1], Idw[2] + g[2])
 
 
 def newton_euler(model: RobotModel, q, qd, qdd, omega_base=None, omega_dot_base=None,
@@ -97,77 +89,156 @@ def newton_euler(model: RobotModel, q, qd, qdd, omega_base=None, omega_dot_base=
         flange, moment about the origin of {F}, expressed in {F}.
     """
     n = model.n
-    ca, sa, P, off, masses, coms, inertias, R_F0, p_F0 = model._ne
     q = np.asarray(q, dtype=float)
     qd = np.asarray(qd, dtype=float)
     qdd = np.asarray(qdd, dtype=float)
     if q.shape != (n,) or qd.shape != (n,) or qdd.shape != (n,):
         raise ValueError(f"{model.name}: q, qd, qdd must have shape ({n},), got "
                          f"{q.shape}, {qd.shape}, {qdd.shape}")
-    wF = _vec3("omega_base", omega_base)
-    dwF = _vec3("omega_dot_base", omega_dot_base)
-    aF = _vec3("accel_base", accel_base)
-    g = _vec3("gravity", gravity)
-    ql, qdl, qddl = q.tolist(), qd.tolist(), qdd.tolist()
+    tau, wrench = newton_euler_floats(model, q.tolist(), qd.tolist(), qdd.tolist(),
+                                      _vec3("omega_base", omega_base),
+                                      _vec3("omega_dot_base", omega_dot_base),
+                                      _vec3("accel_base", accel_base), _vec3("gravity", gravity))
+    return np.array(tau), np.array(wrench)
 
-    # Frame 0, rigidly fixed to {F} at p_F0 with rotation R_F0 (frame 0 -> F).
-    vdF = (aF[0] - g[0], aF[1] - g[1], aF[2] - g[2])
-    w = mat_t_vec(R_F0, wF)
-    dw = mat_t_vec(R_F0, dwF)
-    vd = mat_t_vec(R_F0, point_acceleration(dwF, wF, p_F0, vdF))
-    F0, N0 = _inertial(masses[0], coms[0], inertias[0], w, dw, vd)
 
-    # Outward iterations, i = 1..n (report appendix A).
-    Rs, Fs, Ns = [], [], []
-    for k in range(n):
-        th = ql[k] + off[k]
-        ct, st = math.cos(th), math.sin(th)
-        cak, sak = ca[k], sa[k]
-        R = ((ct, -st, 0.0), (st * cak, ct * cak, -sak), (st * sak, ct * sak, cak))  # R_{i-1,i}
-        vd = mat_t_vec(R, point_acceleration(dw, w, P[k], vd))
-        wr = mat_t_vec(R, w)
-        dwr = mat_t_vec(R, dw)
-        qdk = qdl[k]
-        w = (wr[0], wr[1], wr[2] + qdk)
-        # R w_{i-1} x (qd z) = (wr_y qd, -wr_x qd, 0)
-        dw = (dwr[0] + wr[1] * qdk, dwr[1] - wr[0] * qdk, dwr[2] + qddl[k])
-        Fi, Ni = _inertial(masses[k + 1], coms[k + 1], inertias[k + 1], w, dw, vd)
-        Rs.append(R)
-        Fs.append(Fi)
-        Ns.append(Ni)
+def newton_euler_floats(model: RobotModel, q, qd, qdd, omega_base, omega_dot_base, accel_base,
+                        gravity) -> tuple[list, tuple]:
+    """:func:`newton_euler` on plain floats, unchecked: the 2900 Hz path.
 
-    # Inward iterations, i = n..1 (report appendix A), then link 0 and the flange.
-    tau = [0.0] * n
-    f = ZERO
-    nm = ZERO
-    for k in range(n - 1, -1, -1):
-        if k == n - 1:
-            Rf, Rn, Pxf = ZERO, ZERO, ZERO
+    Parameters
+    ----------
+    model : RobotModel
+    q, qd, qdd : sequences of n floats
+        rad, rad/s, rad/s^2.
+    omega_base, omega_dot_base, accel_base, gravity : sequences of 3 floats
+        As :func:`newton_euler` (all given, in {F}).
+
+    Returns
+    -------
+    tau : list of n floats
+        N m.
+    wrench_base : tuple of 6 floats
+        N and N m, about the origin of {F}, in {F}.
+
+    Notes
+    -----
+    The recursion with the 3-vector algebra of :mod:`..vec3` written out in place (cross
+    products, R v, R^T v, point accelerations, in the order of those helpers' operations):
+    at 2900 Hz a function call per 3-vector operation cost more than its arithmetic.
+    Products with the zeros of R_{i-1,i}, and with the zero products of inertia of a body
+    whose inertia is diagonal in its frame, are left out: they add exact zeros.
+    """
+    bodies, joints = model._ne_links
+    R_F0, p_F0 = model._ne[7], model._ne[8]
+    n = len(q)
+    wFx, wFy, wFz = omega_base
+    dFx, dFy, dFz = omega_dot_base
+    gx, gy, gz = gravity
+    ax, ay, az = accel_base
+    # Frame 0, rigidly fixed to {F} at p_F0 with rotation R_F0 (frame 0 -> F); gravity as
+    # an upward acceleration of the base (vdot_F = a_F - g)
+    vx, vy, vz = ax - gx, ay - gy, az - gz
+    (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = R_F0
+    px, py, pz = p_F0
+    w0 = a00 * wFx + a10 * wFy + a20 * wFz
+    w1 = a01 * wFx + a11 * wFy + a21 * wFz
+    w2 = a02 * wFx + a12 * wFy + a22 * wFz
+    d0 = a00 * dFx + a10 * dFy + a20 * dFz
+    d1 = a01 * dFx + a11 * dFy + a21 * dFz
+    d2 = a02 * dFx + a12 * dFy + a22 * dFz
+    # point acceleration of p_F0: dwF x p + wF x (wF x p) + vdF, then into frame 0
+    u0, u1, u2 = wFy * pz - wFz * py, wFz * px - wFx * pz, wFx * py - wFy * px
+    e0 = dFy * pz - dFz * py + (wFy * u2 - wFz * u1) + vx
+    e1 = dFz * px - dFx * pz + (wFz * u0 - wFx * u2) + vy
+    e2 = dFx * py - dFy * px + (wFx * u1 - wFy * u0) + vz
+    v0 = a00 * e0 + a10 * e1 + a20 * e2
+    v1 = a01 * e0 + a11 * e1 + a21 * e2
+    v2 = a02 * e0 + a12 * e1 + a22 * e2
+
+    # Outward: frame 0 (link 0), then i = 1..n (report appendix A). R_{i-1,i} has the rows
+    # (ct, -st, 0), (st ca, ct ca, -sa), (st sa, ct sa, ca); its zero adds nothing, so the
+    # products with it are left out (they could change only the sign of a zero).
+    Rs, FN = [], []
+    for k in range(n + 1):
+        if k:
+            off, cak, sak, px, py, pz = joints[k - 1]
+            th = q[k - 1] + off
+            ct, st = math.cos(th), math.sin(th)
+            nst = -st
+            r10, r11, r12 = st * cak, ct * cak, -sak
+            r20, r21, r22 = st * sak, ct * sak, cak
+            u0, u1, u2 = w1 * pz - w2 * py, w2 * px - w0 * pz, w0 * py - w1 * px
+            e0 = d1 * pz - d2 * py + (w1 * u2 - w2 * u1) + v0
+            e1 = d2 * px - d0 * pz + (w2 * u0 - w0 * u2) + v1
+            e2 = d0 * py - d1 * px + (w0 * u1 - w1 * u0) + v2
+            v0 = ct * e0 + r10 * e1 + r20 * e2
+            v1 = nst * e0 + r11 * e1 + r21 * e2
+            v2 = r12 * e1 + r22 * e2
+            x0 = ct * w0 + r10 * w1 + r20 * w2
+            x1 = nst * w0 + r11 * w1 + r21 * w2
+            x2 = r12 * w1 + r22 * w2
+            y0 = ct * d0 + r10 * d1 + r20 * d2
+            y1 = nst * d0 + r11 * d1 + r21 * d2
+            y2 = r12 * d1 + r22 * d2
+            qdk = qd[k - 1]
+            w0, w1, w2 = x0, x1, x2 + qdk
+            # R w_{i-1} x (qd z) = (wr_y qd, -wr_x qd, 0)
+            d0, d1, d2 = y0 + x1 * qdk, y1 - x0 * qdk, y2 + qdd[k - 1]
+            Rs.append((ct, nst, r10, r11, r12, r20, r21, r22))
+        # Newton F = m vdot_c and Euler N = I dw + w x I w, at the centre of mass
+        m, cx, cy, cz, i00, i01, i02, i10, i11, i12, i20, i21, i22, diag = bodies[k]
+        u0, u1, u2 = w1 * cz - w2 * cy, w2 * cx - w0 * cz, w0 * cy - w1 * cx
+        c0 = d1 * cz - d2 * cy + (w1 * u2 - w2 * u1) + v0
+        c1 = d2 * cx - d0 * cz + (w2 * u0 - w0 * u2) + v1
+        c2 = d0 * cy - d1 * cx + (w0 * u1 - w1 * u0) + v2
+        if diag:
+            j0, j1, j2 = i00 * w0, i11 * w1, i22 * w2
+            k0, k1, k2 = i00 * d0, i11 * d1, i22 * d2
         else:
-            R1 = Rs[k + 1]                      # R_{i,i+1}
-            Rf = mat_vec(R1, f)
-            Rn = mat_vec(R1, nm)
-            Pxf = cross(P[k + 1], Rf)
-        Fi, Ni = Fs[k], Ns[k]
-        cxF = cross(coms[k + 1], Fi)
-        nm = (Ni[0] + Rn[0] + cxF[0] + Pxf[0], Ni[1] + Rn[1] + cxF[1] + Pxf[1],
-              Ni[2] + Rn[2] + cxF[2] + Pxf[2])
-        f = (Rf[0] + Fi[0], Rf[1] + Fi[1], Rf[2] + Fi[2])
-        tau[k] = nm[2]
-    R1 = Rs[0]
-    Rf, Rn = mat_vec(R1, f), mat_vec(R1, nm)
-    Pxf = cross(P[0], Rf)
-    cxF = cross(coms[0], F0)
-    n0 = (N0[0] + Rn[0] + cxF[0] + Pxf[0], N0[1] + Rn[1] + cxF[1] + Pxf[1],
-          N0[2] + Rn[2] + cxF[2] + Pxf[2])
-    f0 = (Rf[0] + F0[0], Rf[1] + F0[1], Rf[2] + F0[2])
-    fF = mat_vec(R_F0, f0)
-    nF = mat_vec(R_F0, n0)
-    pxf = cross(p_F0, fF)
+            j0 = i00 * w0 + i01 * w1 + i02 * w2
+            j1 = i10 * w0 + i11 * w1 + i12 * w2
+            j2 = i20 * w0 + i21 * w1 + i22 * w2
+            k0 = i00 * d0 + i01 * d1 + i02 * d2
+            k1 = i10 * d0 + i11 * d1 + i12 * d2
+            k2 = i20 * d0 + i21 * d1 + i22 * d2
+        FN.append((m * c0, m * c1, m * c2, k0 + (w1 * j2 - w2 * j1), k1 + (w2 * j0 - w0 * j2),
+                   k2 + (w0 * j1 - w1 * j0)))
+
+    # Inward: body n down to link 0 (report appendix A): f_i = R f_{i+1} + F_i,
+    # n_i = N_i + R n_{i+1} + c_i x F_i + P_{i+1} x R f_{i+1}, tau_i = n_i . z_i.
+    tau = [0.0] * n
+    f0 = f1 = f2 = n0 = n1 = n2 = 0.0
+    g0 = g1 = g2 = h0 = h1 = h2 = b0 = b1 = b2 = 0.0   # R f, R n and P x R f of the link beyond
+    for k in range(n, -1, -1):
+        if k < n:
+            ct, nst, r10, r11, r12, r20, r21, r22 = Rs[k]   # R_{k,k+1}
+            g0 = ct * f0 + nst * f1
+            g1 = r10 * f0 + r11 * f1 + r12 * f2
+            g2 = r20 * f0 + r21 * f1 + r22 * f2
+            h0 = ct * n0 + nst * n1
+            h1 = r10 * n0 + r11 * n1 + r12 * n2
+            h2 = r20 * n0 + r21 * n1 + r22 * n2
+            px, py, pz = joints[k][3:]
+            b0, b1, b2 = py * g2 - pz * g1, pz * g0 - px * g2, px * g1 - py * g0
+        F0, F1, F2, N0, N1, N2 = FN[k]
+        cx, cy, cz = bodies[k][1:4]
+        n0 = N0 + h0 + (cy * F2 - cz * F1) + b0
+        n1 = N1 + h1 + (cz * F0 - cx * F2) + b1
+        n2 = N2 + h2 + (cx * F1 - cy * F0) + b2
+        f0, f1, f2 = g0 + F0, g1 + F1, g2 + F2
+        if k:
+            tau[k - 1] = n2
+    fx = a00 * f0 + a01 * f1 + a02 * f2
+    fy = a10 * f0 + a11 * f1 + a12 * f2
+    fz = a20 * f0 + a21 * f1 + a22 * f2
+    mx = a00 * n0 + a01 * n1 + a02 * n2
+    my = a10 * n0 + a11 * n1 + a12 * n2
+    mz = a20 * n0 + a21 * n1 + a22 * n2
+    px, py, pz = p_F0
     # The flange exerts (fF, nF + p x fF) on the robot; the robot exerts the opposite.
-    wrench = np.array([-fF[0], -fF[1], -fF[2],
-                       -(nF[0] + pxf[0]), -(nF[1] + pxf[1]), -(nF[2] + pxf[2])])
-    return np.array(tau), wrench
+    return tau, (-fx, -fy, -fz, -(mx + (py * fz - pz * fy)), -(my + (pz * fx - px * fz)),
+                 -(mz + (px * fy - py * fx)))
 
 
 def gravity_wrench(mass: float, com, gravity) -> tuple:

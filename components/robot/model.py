@@ -70,6 +70,7 @@ __all__ = [
     "link_transforms",
     "body_coms",
     "mass_properties",
+    "mass_properties_floats",
 ]
 
 ROBOTS_DIR = Path(__file__).with_name("robots")
@@ -215,6 +216,8 @@ class RobotModel:
     _coms: np.ndarray = field(init=False, repr=False)          # (n+1, 3)
     _inertias: np.ndarray = field(init=False, repr=False)      # (n+1, 3, 3)
     _ne: tuple = field(init=False, repr=False)                 # plain-float constants
+    _mp: tuple = field(init=False, repr=False)                 # mass-property constants
+    _ne_links: tuple = field(init=False, repr=False)           # Newton-Euler, per link
 
     def __post_init__(self):
         set_ = object.__setattr__
@@ -262,6 +265,15 @@ class RobotModel:
             tuple(float(b.mass) for b in bodies), tuple(t3(b.com) for b in bodies),
             tuple(t33(b.inertia) for b in bodies),
             t33(self.base_rotation), t3(self.base_origin),
+        ))
+        set_(self, "_mp", _mass_constants(self, bodies, ca, sa, p_fixed))
+        # The same per link for the written-out recursion of dynamics.newton_euler_floats:
+        # bodies (m, c, I by rows, I diagonal?) and joints (offset, cos/sin alpha, P).
+        set_(self, "_ne_links", (
+            tuple((float(b.mass), *t3(b.com), *(float(x) for x in np.ravel(b.inertia)),
+                   bool(not np.any(b.inertia - np.diag(np.diag(b.inertia))))) for b in bodies),
+            tuple((float(o), float(c), float(s_), *t3(pf))
+                  for o, c, s_, pf in zip(self._offset, ca, sa, p_fixed)),
         ))
 
     @property
@@ -511,11 +523,147 @@ def body_coms(model: RobotModel, q, transforms=None) -> np.ndarray:
     return np.einsum("nij,nj->ni", T[:, :3, :3], model._coms) + T[:, :3, 3]
 
 
+def _sym6(M) -> tuple:
+    """(xx, yy, zz, xy, xz, yz) of a symmetric (3, 3) array as floats."""
+    return (float(M[0, 0]), float(M[1, 1]), float(M[2, 2]), float(M[0, 1]), float(M[0, 2]),
+            float(M[1, 2]))
+
+
+def _mass_constants(model: RobotModel, bodies, ca, sa, p_fixed) -> tuple:
+    """Constants of :func:`mass_properties_floats`, plain floats.
+
+    Per body k in its frame: the first moment m_k c_k and the inertia about the frame
+    origin, I_k + m_k (|c_k|^2 E - c_k c_k^T); per joint k (frame k in frame k-1): cos and
+    sin of alpha_{k-1}, the origin P_k, and with M_k the mass of bodies k..n, M_k P_k and
+    M_k (|P_k|^2 E - P_k P_k^T); the same for the base (frame 0 in {F}).
+    """
+    own = []
+    for b in bodies:
+        c = np.asarray(b.com, dtype=float)
+        K = np.asarray(b.inertia, dtype=float) + b.mass * (np.dot(c, c) * np.eye(3) - np.outer(c, c))
+        own.append(tuple(float(x) for x in b.mass * c) + _sym6(K))
+    masses = [float(b.mass) for b in bodies]
+    n = len(bodies) - 1
+
+    def shift(M, P):
+        P = np.asarray(P, dtype=float)
+        return tuple(float(x) for x in M * P) + _sym6(M * (np.dot(P, P) * np.eye(3) - np.outer(P, P)))
+
+    joints = tuple((float(ca[k]), float(sa[k]), *(float(x) for x in p_fixed[k]),
+                    *shift(sum(masses[k + 1:]), p_fixed[k])) for k in range(n))
+    R = np.asarray(model.base_rotation, dtype=float)
+    base = (tuple(tuple(float(x) for x in row) for row in R), bool(np.array_equal(R, np.eye(3))),
+            *(float(x) for x in model.base_origin), *shift(sum(masses), model.base_origin))
+    return tuple(own), joints, base, float(model._masses.sum())
+
+
+def _rotate_z_x(C, ct, st, ca, sa):
+    """A composite (first moment, inertia about the origin) rotated by Rx(alpha) Rz(theta).
+
+    Two planar rotations of the symmetric tensor instead of R K R^T: Rz on the xy block,
+    then Rx on the yz block.
+    """
+    hx, hy, hz, a, b, c, d, e, f = C                    # K = [[a, d, e], [d, b, f], [e, f, c]]
+    c2, s2, cs = ct * ct, st * st, ct * st
+    a, b, d = c2 * a - 2.0 * cs * d + s2 * b, s2 * a + 2.0 * cs * d + c2 * b, cs * (a - b) + (c2 - s2) * d
+    e, f = ct * e - st * f, st * e + ct * f
+    hx, hy = ct * hx - st * hy, st * hx + ct * hy
+    if sa != 0.0 or ca != 1.0:                          # Rx(0) = I exactly: nothing to do
+        c2, s2, cs = ca * ca, sa * sa, ca * sa
+        b, c, f = c2 * b - 2.0 * cs * f + s2 * c, s2 * b + 2.0 * cs * f + c2 * c, cs * (b - c) + (c2 - s2) * f
+        d, e = ca * d - sa * e, sa * d + ca * e
+        hy, hz = ca * hy - sa * hz, sa * hy + ca * hz
+    return hx, hy, hz, a, b, c, d, e, f
+
+
+def _shift(C, px, py, pz, mpx, mpy, mpz, sxx, syy, szz, sxy, sxz, syz):
+    """A composite moved to a new origin, from which its old origin is at P: the first
+    moment gains M P; the inertia 2 (P.h) E - (P h^T + h P^T) + M (|P|^2 E - P P^T)."""
+    hx, hy, hz, a, b, c, d, e, f = C
+    return (hx + mpx, hy + mpy, hz + mpz,
+            a + 2.0 * (py * hy + pz * hz) + sxx, b + 2.0 * (px * hx + pz * hz) + syy,
+            c + 2.0 * (px * hx + py * hy) + szz, d - (px * hy + py * hx) + sxy,
+            e - (px * hz + pz * hx) + sxz, f - (py * hz + pz * hy) + syz)
+
+
+def mass_properties_floats(model: RobotModel, q, cache=None):
+    """:func:`mass_properties` on plain floats, optionally reusing an earlier call's work.
+
+    Composite bodies inward (report eqs (B.1)-(B.3) summed as the composite-rigid-body
+    recursion): the bodies k..n as one body in frame k, moved into frame k-1 by joint k
+    and added to body k-1, down to frame 0 and {F}. The composite of bodies k..n depends
+    only on q_{k+1}..q_n, so joints that hold keep theirs: with ``cache`` from the
+    previous call only the composites beyond the last joint that moved are recomputed
+    (for a robot turning its waist, one joint of six), with the same operations, so the
+    results do not depend on the cache.
+
+    Parameters
+    ----------
+    model : RobotModel
+    q : sequence of n floats
+        Joint angles, rad.
+    cache : tuple or None
+        The ``cache`` this function returned for the same model, or None.
+
+    Returns
+    -------
+    mass : float
+        kg.
+    com : tuple of 3 floats
+        Centre of mass in {F}, m (zeros for a massless robot).
+    inertia : tuple of 6 floats
+        (Ixx, Iyy, Izz, Ixy, Ixz, Iyz) about ``com``, axes of {F}, kg m^2.
+    cache : tuple
+        (model, q, composites) for the next call.
+    """
+    own, joints, base, mass = model._mp
+    n = len(joints)
+    q = tuple(q)
+    if cache is not None and cache[0] is model:
+        _, qc, comps = cache
+        k = n
+        while k > 0 and q[k - 1] == qc[k - 1]:
+            k -= 1
+        comps = list(comps)
+    else:
+        k = n
+        comps = [None] * n + [own[n]]
+    off = model._ne[3]
+    for j in range(k - 1, -1, -1):                      # composite j from composite j + 1
+        ca, sa, px, py, pz, *sh = joints[j]
+        th = q[j] + off[j]
+        C = _shift(_rotate_z_x(comps[j + 1], math.cos(th), math.sin(th), ca, sa), px, py, pz, *sh)
+        comps[j] = tuple(x + y for x, y in zip(C, own[j]))
+    R, identity, bx, by, bz, *sh = base
+    hx, hy, hz, a, b, c, d, e, f = comps[0]
+    if not identity:
+        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R
+        # R K R^T: A = R K, then the six entries of A R^T
+        a00, a01, a02 = r00 * a + r01 * d + r02 * e, r00 * d + r01 * b + r02 * f, r00 * e + r01 * f + r02 * c
+        a10, a11, a12 = r10 * a + r11 * d + r12 * e, r10 * d + r11 * b + r12 * f, r10 * e + r11 * f + r12 * c
+        a20, a21, a22 = r20 * a + r21 * d + r22 * e, r20 * d + r21 * b + r22 * f, r20 * e + r21 * f + r22 * c
+        a, b, c = (a00 * r00 + a01 * r01 + a02 * r02, a10 * r10 + a11 * r11 + a12 * r12,
+                   a20 * r20 + a21 * r21 + a22 * r22)
+        d, e, f = (a00 * r10 + a01 * r11 + a02 * r12, a00 * r20 + a01 * r21 + a02 * r22,
+                   a10 * r20 + a11 * r21 + a12 * r22)
+        hx, hy, hz = (r00 * hx + r01 * hy + r02 * hz, r10 * hx + r11 * hy + r12 * hz,
+                      r20 * hx + r21 * hy + r22 * hz)
+    hx, hy, hz, a, b, c, d, e, f = _shift((hx, hy, hz, a, b, c, d, e, f), bx, by, bz, *sh)
+    if mass > 0.0:
+        cx, cy, cz = hx / mass, hy / mass, hz / mass
+    else:
+        cx = cy = cz = 0.0
+    # about the centre of mass: minus M (|c|^2 E - c c^T)
+    inertia = (a - mass * (cy * cy + cz * cz), b - mass * (cx * cx + cz * cz), c - mass * (cx * cx + cy * cy),
+               d + mass * cx * cy, e + mass * cx * cz, f + mass * cy * cz)
+    return mass, (cx, cy, cz), inertia, (model, q, tuple(comps))
+
+
 def mass_properties(model: RobotModel, q):
     """Mass, centre of mass and inertia of the whole robot in the flange frame {F}.
 
     The robot is links 0..n and the payload (report 3: the mass matrix [M_1] of the
-    robot at its centre of mass, eq (3.1)).
+    robot at its centre of mass, eq (3.1)); computed by :func:`mass_properties_floats`.
 
     Parameters
     ----------
@@ -530,20 +678,11 @@ def mass_properties(model: RobotModel, q):
     com : ndarray, (3,)
         Centre of mass in {F}, m (zero for a massless robot).
     inertia : ndarray, (3, 3)
-        Inertia tensor about ``com``, axes of {F}, kg m^2.
+        Inertia tensor about ``com``, axes of {F}, kg m^2 (symmetric exactly).
     """
-    T = link_transforms(model, q)
-    R = T[:, :3, :3]
-    m = model._masses
-    c = body_coms(model, q, T)
-    mass = float(m.sum())
-    com = (m @ c) / mass if mass > 0 else np.zeros(3)
-    r = c - com
-    inertia = np.einsum("nij,njk,nlk->il", R, model._inertias, R)
-    inertia += np.eye(3) * float(m @ np.einsum("ni,ni->n", r, r)) - np.einsum("n,ni,nj->ij", m, r, r)
-    # R I R^T summed in floating point is symmetric only to rounding; make it exact so
-    # the (Ixx, ..., Iyz) vector and the matrix describe the same tensor.
-    return mass, com, 0.5 * (inertia + inertia.T)
+    q = _check_q(model, q)
+    mass, com, inertia, _ = mass_properties_floats(model, q.tolist())
+    return mass, np.array(com), inertia_from_vector(inertia)
 
 
 _BUILTIN_MODELS: dict[str, RobotModel] = {}

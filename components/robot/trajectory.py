@@ -46,6 +46,7 @@ __all__ = [
     "make_trajectory",
     "motions_from_table",
     "evaluate",
+    "evaluate_floats",
     "quintic_blend",
 ]
 
@@ -188,6 +189,14 @@ class JointTrajectory:
         object.__setattr__(self, "_omega", read_only([2.0 * math.pi * m.frequency_hz for m in ms]))
         object.__setattr__(self, "_phase", read_only([m.phase_rad for m in ms]))
         object.__setattr__(self, "_any_sine", bool(np.any(self._amp != 0.0)))
+        # The same numbers per joint as plain floats for evaluate_floats (2900 Hz):
+        # (quintic, ramp, q0, q1, dq, t0, 1/T, amplitude, omega, phase)
+        object.__setattr__(self, "_joints", tuple(
+            (bool(qu), bool(ra), float(q0), float(q1), float(dq), float(t0), float(iT), float(a),
+             float(om), float(ph))
+            for qu, ra, q0, q1, dq, t0, iT, a, om, ph in zip(
+                self._is_quintic, self._is_ramp, self._q0, self._q1, self._dq, self._t0,
+                self._inv_T, self._amp, self._omega, self._phase)))
 
     @property
     def n(self) -> int:
@@ -291,24 +300,45 @@ def evaluate(traj: JointTrajectory, t: float):
     q, qd, qdd : ndarray, (n,)
         rad, rad/s, rad/s^2 (analytic derivatives).
     """
+    q, qd, qdd = evaluate_floats(traj, t)
+    return np.array(q), np.array(qd), np.array(qdd)
+
+
+def evaluate_floats(traj: JointTrajectory, t: float) -> tuple[list, list, list]:
+    """:func:`evaluate` as lists of plain floats (the 2900 Hz path; one implementation).
+
+    Per joint, with tau = (t - t0) / T: the quintic blend of :func:`quintic_blend`, the
+    ramp's linear blend (right-continuous velocity: on for 0 <= tau < 1), zero for hold
+    and sine; q = (1 - s) q0 + s q1 rather than q0 + s (q1 - q0), which gives q0 exactly
+    at s = 0 and q1 exactly at s = 1 (q0 + (q1 - q0) can round away from q1); a sine adds
+    A sin(omega (t - t0) + phase) and its derivatives.
+    """
     t = float(t)
-    tau = (t - traj._t0) * traj._inv_T
-    s, ds, dds = quintic_blend(tau)
-    # Ramp: linear blend; right-continuous velocity (on for 0 <= tau < 1).
-    lin = np.clip(tau, 0.0, 1.0)
-    lin_d = ((tau >= 0.0) & (tau < 1.0)).astype(float)
-    blend = np.where(traj._is_quintic, s, np.where(traj._is_ramp, lin, 0.0))
-    blend_d = np.where(traj._is_quintic, ds, np.where(traj._is_ramp, lin_d, 0.0))
-    blend_dd = np.where(traj._is_quintic, dds, 0.0)
-    # (1 - s) q0 + s q1 rather than q0 + s (q1 - q0): exact q0 at s = 0 and exact q1 at
-    # s = 1 (q0 + (q1 - q0) can round away from q1).
-    q = traj._q0 * (1.0 - blend) + traj._q1 * blend
-    qd = traj._dq * traj._inv_T * blend_d
-    qdd = traj._dq * traj._inv_T * traj._inv_T * blend_dd
-    if traj._any_sine:
-        arg = traj._omega * (t - traj._t0) + traj._phase
-        sn, cs = np.sin(arg), np.cos(arg)
-        q = q + traj._amp * sn
-        qd = qd + traj._amp * traj._omega * cs
-        qdd = qdd - traj._amp * traj._omega ** 2 * sn
+    any_sine = traj._any_sine
+    q, qd, qdd = [], [], []
+    for quintic_, ramp_, q0, q1, dq, t0, iT, amp, om, ph in traj._joints:
+        tau = (t - t0) * iT
+        x = 0.0 if tau < 0.0 else (1.0 if tau > 1.0 else tau)    # np.clip (nan stays nan)
+        if quintic_:
+            x2 = x * x
+            u = 1.0 - x
+            b = x2 * x * (10.0 + x * (-15.0 + 6.0 * x))
+            bd = 30.0 * x2 * (u * u)
+            bdd = 60.0 * x * u * (1.0 - 2.0 * x)
+        elif ramp_:
+            b, bd, bdd = x, (1.0 if 0.0 <= tau < 1.0 else 0.0), 0.0
+        else:
+            b = bd = bdd = 0.0
+        qj = q0 * (1.0 - b) + q1 * b
+        qdj = dq * iT * bd
+        qddj = dq * iT * iT * bdd
+        if any_sine:
+            arg = om * (t - t0) + ph
+            sn, cs = math.sin(arg), math.cos(arg)
+            qj = qj + amp * sn
+            qdj = qdj + amp * om * cs
+            qddj = qddj - amp * (om * om) * sn
+        q.append(qj)
+        qd.append(qdj)
+        qdd.append(qddj)
     return q, qd, qdd
