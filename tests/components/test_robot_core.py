@@ -267,3 +267,51 @@ def test_initial_state_and_step_evaluate_the_robot_at_the_right_time():
         np.testing.assert_array_equal(out.q, ref.q)
         np.testing.assert_array_equal(out.wrench_sensor, ref.wrench_sensor)
         np.testing.assert_array_equal(out.wrench_static, ref.wrench_static)
+
+
+def test_the_mass_cache_in_the_state_changes_no_output():
+    """The state keeps the composite bodies beyond the last joint that moved; a step with
+    that cache gives exactly the outputs of a step without it (outputs_at), whichever
+    joints move: the waist only (the cache keeps five of six composites), a distal joint
+    only, all of them, and joints that start and stop."""
+    rng = np.random.default_rng(7)
+    cases = {
+        "waist": [quintic(0.0, 0.5, 0.0, 0.02)] + [hold(0.2)] * 5,
+        "wrist": [hold(0.1)] * 4 + [sine(0.0, 0.3, 20.0), hold(0.0)],
+        "all": [sine(0.1 * i, 0.2, 5.0 + i) for i in range(6)],
+        "stop-go": [quintic(0.0, 0.3, 0.005, 0.005), hold(0.0), quintic(0.0, -0.2, 0.0, 0.01),
+                    hold(0.0), hold(0.0), quintic(0.1, 0.2, 0.012, 0.004)],
+    }
+    h = 1 / 2900
+    for name, motions in cases.items():
+        params = make_params("puma560", motions)
+        pose, tw, twd = _random_motion(rng)
+        state, _ = initial_state(params, RobotInputs(0.0, pose, tw, twd))
+        for k in range(60):
+            state, out = step(params, state, RobotInputs(k * h, pose, tw, twd), h)
+            ref = outputs_at(params, k * h + h, pose, tw, twd)   # the time step() computes
+            for field in ("wrench_static", "com", "inertia", "wrench_sensor", "tau"):
+                np.testing.assert_array_equal(getattr(out, field), getattr(ref, field), err_msg=f"{name}: {field}")
+            assert out.mass == ref.mass
+        assert state.mass_cache is not None
+    # a cache of another robot is not used
+    doss = make_params("doss")
+    state = RobotState(0.0, state.mass_cache)
+    _, out = step(doss, state, RobotInputs(0.0, HOME, Z6, Z6), h)
+    np.testing.assert_array_equal(out.inertia, outputs_at(doss, h, HOME, Z6, Z6).inertia)
+
+
+def test_massless_plates_and_gravity_off_skip_exact_zeros():
+    """Without plate mass the plates add nothing: the sensor reads wrench_base moved to the
+    {S} origin and turned into {S} (frames.shift_wrench, rotate_wrench), bit for bit; without
+    gravity the static wrench is zero."""
+    from components.frames import rotate_wrench, shift_wrench
+    rng = np.random.default_rng(9)
+    params = make_params("puma560", [sine(0.1, 0.3, 0.7)] * 6, top_plate_mass_kg=0.0,
+                         adapter_plate_mass_kg=0.0, gravity=False)
+    r_fs = np.asarray(MOUNT.flange_origin_P) - np.asarray(MOUNT.sensor_origin_P)
+    for _ in range(5):
+        pose, tw, twd = _random_motion(rng)
+        out = outputs_at(params, 0.3, pose, tw, twd)
+        np.testing.assert_array_equal(out.wrench_sensor, rotate_wrench(R_SP, shift_wrench(out.wrench_base, r_fs)))
+        assert np.all(out.wrench_static == 0.0)
