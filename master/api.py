@@ -129,8 +129,7 @@ def run(scenario: str | Path | Scenario, out_dir: str | Path | None = None,
         files.close(outcome)
     result = RunResult(sc, outcome, out, files.files)
     if outcome.error is not None:
-        outcome.error.results = result.results
-        outcome.error.run_result = result
+        outcome.error.run_result = result       # its results are built on first use
         raise outcome.error
     return result
 

@@ -95,7 +95,27 @@ class ScenarioError(VesError):
         return "\n".join(lines)
 
 
-class SimulationError(VesError):
+class PartialResults:
+    """What an ended run carries: ``results``, the rows recorded up to the end (a structured
+    array, as ``simulate`` returns), and, from ``run``, ``run_result`` with the files. The
+    array is built on first use, so a long run that fails costs no copy of its rows unless
+    they are asked for."""
+
+    _results = None
+    run_result = None
+
+    @property
+    def results(self):
+        if self._results is None and self.run_result is not None:
+            self._results = self.run_result.results
+        return self._results
+
+    @results.setter
+    def results(self, value) -> None:
+        self._results = value
+
+
+class SimulationError(PartialResults, VesError):
     """An FMU failed during the run (error status, exception, NaN or Inf output)."""
 
     exit_code = ExitCode.SIMULATION
@@ -135,7 +155,7 @@ class InitializationError(SimulationError):
         return self.args[0]
 
 
-class StopConditionMet(VesError):
+class StopConditionMet(PartialResults, VesError):
     """A scenario stop condition became true; the run ended early on purpose."""
 
     exit_code = ExitCode.STOPPED

@@ -12,11 +12,13 @@ from __future__ import annotations
 import signal
 import threading
 
+from .errors import PartialResults
+
 #: exit codes of an interrupted run, by signal (128 + the signal number, as shells report)
 EXIT_CODES = {signal.SIGINT: 130, signal.SIGTERM: 143}
 
 
-class Interrupted(KeyboardInterrupt):
+class Interrupted(PartialResults, KeyboardInterrupt):
     """The run ended on SIGINT or SIGTERM; carries the signal, the time and (from the API)
     the partial results, as ``SimulationError`` does."""
 
@@ -24,8 +26,6 @@ class Interrupted(KeyboardInterrupt):
         self.signal = signum
         self.time = time
         self.exit_code = EXIT_CODES.get(signum, 130)
-        self.results = None
-        self.run_result = None
         super().__init__(f"interrupted by {signal.Signals(signum).name} at t = {time:g} s; "
                          "every instance terminated and freed, results up to then written")
 

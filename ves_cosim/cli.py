@@ -55,7 +55,7 @@ def _cmd_run(args) -> int:
     if not args.quiet:
         sim = float(scenario.stop - scenario.start)
         print(f"{scenario.name}: {sim:g} s simulated in {stats.wall:.2f} s wall "
-              f"({sim / stats.wall:.2f}x real time); {len(result.results)} rows")
+              f"({sim / stats.wall:.2f}x real time); {len(result.outcome.data)} rows")
         print(f"wrote {', '.join(result.files)} to {out}/")
     return 0
 

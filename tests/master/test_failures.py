@@ -31,8 +31,11 @@ def test_exception_in_an_fmu_names_instance_and_time(write_scenario, tmp_path):
     exc = info.value
     assert exc.instance == "a" and exc.time == pytest.approx(0.03)
     assert "probe failure requested at step 4" in str(exc)
-    # rows for t = 0 .. 0.03 were recorded before the failing step began
+    # rows for t = 0 .. 0.03 were recorded before the failing step began; the array of
+    # them is built when asked for, not for every failed run
+    assert exc.run_result._results is None
     assert list(exc.results["a.steps"]) == [0, 1, 2, 3]
+    assert exc.results is exc.run_result.results
     saved = np.genfromtxt(tmp_path / "out" / "results.csv", delimiter=",", names=True)
     assert len(saved) == 4
     manifest = json.loads((tmp_path / "out" / "manifest.json").read_text())
