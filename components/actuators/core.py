@@ -199,6 +199,6 @@ def step(params: ActuatorParams, state: ActuatorState, inputs: ActuatorInputs,
         sv, out = servo.servo_step(sp, sv, command, held=True)
         sol = solve_forward(geom, out.length, sol)
     twist = twist_from_leg_rates(sol, out.velocity_fk)
-    twist_dot = twist_dot_from_leg_accels(sol, twist, out.acceleration_fk)
+    twist_dot = twist_dot_from_leg_accels(sol, twist, out.acceleration_fk, out.velocity_fk)
     return ActuatorState(sv, sol), ActuatorOutputs(out.counts, out.length, out.velocity, out.acceleration,
                                                    out.da_word, out.current_mA, sol.pose, twist, twist_dot)

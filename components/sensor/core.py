@@ -562,7 +562,9 @@ def _adc(params: SensorParams, y_volts: np.ndarray) -> np.ndarray:
     c = y_volts / params._K_ad
     if params.saturate:
         m = params._max_counts
-        c = np.minimum(np.maximum(c, -m), m)  # np.clip's values, at less call overhead
+        cl = c.tolist()
+        if max(cl) > m or min(cl) < -m:       # clipping is rare: test on floats first
+            c = np.minimum(np.maximum(c, -m), m)  # np.clip's values (nan stays nan)
     if params.quantize:
         c = np.floor(c + 0.5)  # round half up
     return c

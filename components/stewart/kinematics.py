@@ -529,10 +529,11 @@ def twist_from_leg_rates(sol: PoseSolution, lengths_dot) -> np.ndarray:
     return _solve(sol, np.asarray(lengths_dot, dtype=float), "forward velocity")
 
 
-def _accel_c(sol: PoseSolution, twist) -> np.ndarray:
+def _accel_c(sol: PoseSolution, twist, lengths_dot=None) -> np.ndarray:
     """The velocity-product term c of the acceleration relation, (6,), m/s^2.
 
-    J^-1 twist_dot = Lddot + c, c_i = (Ldot_i^2 - |ldot_i|^2 - l_i.(w x (w x r_i))) / L_i.
+    J^-1 twist_dot = Lddot + c, c_i = (Ldot_i^2 - |ldot_i|^2 - l_i.(w x (w x r_i))) / L_i;
+    Ldot = J^-1 twist, or ``lengths_dot`` when the twist was solved from them.
     """
     twist = np.asarray(twist, dtype=float)
     r, l, L = sol.r, sol.l, sol.length
@@ -545,12 +546,15 @@ def _accel_c(sol: PoseSolution, twist) -> np.ndarray:
                   wy, -wx, 0.0, wz * wx, wz * wy, wz * wz - w2)).reshape(3, 6)
     Y = r @ W
     ldot = Y[:, :3] + (vx, vy, vz)
-    # Ldot_i = u_i . ldot_i = (l_i . v + (r_i x l_i) . w) / L_i: M's rows are (l_i, r_i x l_i)
-    Ld = (sol.M @ twist) / L
+    if lengths_dot is None:
+        # Ldot_i = u_i . ldot_i = (l_i . v + (r_i x l_i) . w) / L_i: M's rows are (l_i, r_i x l_i)
+        Ld = (sol.M @ twist) / L
+    else:
+        Ld = lengths_dot
     return (Ld * Ld - (ldot * ldot + l * Y[:, 3:]).sum(1)) / L
 
 
-def twist_dot_from_leg_accels(sol: PoseSolution, twist, lengths_ddot) -> np.ndarray:
+def twist_dot_from_leg_accels(sol: PoseSolution, twist, lengths_ddot, lengths_dot=None) -> np.ndarray:
     """Twist derivative from leg accelerations at a solved pose (report eqs (2.32)-(2.34)).
 
     Parameters
@@ -559,12 +563,15 @@ def twist_dot_from_leg_accels(sol: PoseSolution, twist, lengths_ddot) -> np.ndar
     twist : array_like, (6,)
         (v, omega) in {I} (e.g. from :func:`twist_from_leg_rates`).
     lengths_ddot : array_like, (6,), m/s^2
+    lengths_dot : array_like, (6,), m/s, optional
+        The leg rates ``twist`` was solved from (:func:`twist_from_leg_rates`): then
+        J^-1 twist is known and not recomputed (they agree to the solve's round-off).
 
     Returns
     -------
     twist_dot : ndarray, (6,), (a [m/s^2], omega_dot [rad/s^2]) in {I}.
     """
-    return _solve(sol, np.asarray(lengths_ddot, dtype=float) + _accel_c(sol, twist),
+    return _solve(sol, np.asarray(lengths_ddot, dtype=float) + _accel_c(sol, twist, lengths_dot),
                   "forward acceleration")
 
 

@@ -13,7 +13,7 @@ import pytest
 from components.actuators import core, servo
 from components.stewart.geometry import load_geometry
 from components.stewart.kinematics import (forward_acceleration, forward_kinematics, forward_velocity,
-                                           inverse_kinematics)
+                                           inverse_kinematics, pose_solution, twist_dot_from_leg_accels)
 
 GEOM = load_geometry()
 SERVO = servo.ServoParams.from_geometry(GEOM)
@@ -59,8 +59,11 @@ def test_a_step_is_the_servo_ticks_with_the_pose_guess_carried():
         np.testing.assert_array_equal(out.platform_pose, pose)
         np.testing.assert_array_equal(state.pose, pose)
         np.testing.assert_array_equal(out.platform_twist, twist)
-        np.testing.assert_array_equal(out.platform_twist_dot,
-                                      forward_acceleration(GEOM, pose, twist, so.acceleration_fk))
+        # the core passes the leg rates the twist was solved from (J^-1 twist to round-off)
+        np.testing.assert_array_equal(out.platform_twist_dot, twist_dot_from_leg_accels(
+            pose_solution(GEOM, pose), twist, so.acceleration_fk, so.velocity_fk))
+        np.testing.assert_allclose(out.platform_twist_dot, forward_acceleration(GEOM, pose, twist, so.acceleration_fk),
+                                   rtol=1e-12, atol=1e-15)
     assert np.all((out.leg_counts - home_cmd) * (target - home_cmd) >= 0)   # on their way
     assert np.any(out.leg_counts != home_cmd)
 

@@ -8,8 +8,8 @@ from components.actuators import servo
 from components.controller import core, legs
 from components.controller.trajectory import TrajectoryParams
 from components.stewart.geometry import load_geometry
-from components.stewart.kinematics import (forward_acceleration, forward_kinematics,
-                                           forward_velocity, inverse_kinematics)
+from components.stewart.kinematics import (forward_kinematics, forward_velocity, inverse_kinematics,
+                                           pose_solution, twist_dot_from_leg_accels)
 from ves_cosim import builders as build
 from master.fmi import FmuFile, FmuInstance
 
@@ -60,7 +60,9 @@ def test_actuators_fmu_equals_servo_core_and_forward_kinematics():
         state, out = servo.servo_step(p, state, target)
         pose = forward_kinematics(GEOM, out.length, guess=pose)
         twist = forward_velocity(GEOM, pose, out.velocity_fk)
-        twist_dot = forward_acceleration(GEOM, pose, twist, out.acceleration_fk)
+        # the core passes the leg rates the twist was solved from (J^-1 twist to round-off)
+        twist_dot = twist_dot_from_leg_accels(pose_solution(GEOM, pose), twist, out.acceleration_fk,
+                                              out.velocity_fk)
         for i in range(6):
             assert r[f"leg.length[{i + 1}]"][k] == out.length[i]
             assert r[f"leg.counts[{i + 1}]"][k] == out.counts[i]
