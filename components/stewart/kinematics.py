@@ -529,15 +529,15 @@ def twist_from_leg_rates(sol: PoseSolution, lengths_dot) -> np.ndarray:
     return _solve(sol, np.asarray(lengths_dot, dtype=float), "forward velocity")
 
 
-def _accel_c(sol: PoseSolution, twist, lengths_dot=None) -> np.ndarray:
-    """The velocity-product term c of the acceleration relation, (6,), m/s^2.
+def _velocity_products(sol: PoseSolution, twist, lengths_dot=None):
+    """Ldot (6,) and |ldot_i|^2 + l_i.(w x (w x r_i)) (6,) of the acceleration relation.
 
     J^-1 twist_dot = Lddot + c, c_i = (Ldot_i^2 - |ldot_i|^2 - l_i.(w x (w x r_i))) / L_i;
     Ldot = J^-1 twist, or ``lengths_dot`` when the twist was solved from them.
     """
     twist = np.asarray(twist, dtype=float)
-    r, l, L = sol.r, sol.l, sol.length
-    vx, vy, vz, wx, wy, wz = twist.tolist()
+    r, l = sol.r, sol.l
+    _, _, _, wx, wy, wz = twist.tolist()
     # w x r_i = skew(w) r_i and w x (w x r_i) = (w w^T - |w|^2 I) r_i, as rows: one product
     # r @ [skew(w)^T, w w^T - |w|^2 I]
     w2 = wx * wx + wy * wy + wz * wz
@@ -545,13 +545,19 @@ def _accel_c(sol: PoseSolution, twist, lengths_dot=None) -> np.ndarray:
                   -wz, 0.0, wx, wy * wx, wy * wy - w2, wy * wz,
                   wy, -wx, 0.0, wz * wx, wz * wy, wz * wz - w2)).reshape(3, 6)
     Y = r @ W
-    ldot = Y[:, :3] + (vx, vy, vz)
+    ldot = Y[:, :3] + twist[0:3]
     if lengths_dot is None:
         # Ldot_i = u_i . ldot_i = (l_i . v + (r_i x l_i) . w) / L_i: M's rows are (l_i, r_i x l_i)
-        Ld = (sol.M @ twist) / L
+        Ld = (sol.M @ twist) / sol.length
     else:
-        Ld = lengths_dot
-    return (Ld * Ld - (ldot * ldot + l * Y[:, 3:]).sum(1)) / L
+        Ld = np.asarray(lengths_dot, dtype=float)
+    return Ld, (ldot * ldot + l * Y[:, 3:]).sum(1)
+
+
+def _accel_c(sol: PoseSolution, twist) -> np.ndarray:
+    """The velocity-product term c (6,) of J^-1 twist_dot = Lddot + c, m/s^2."""
+    Ld, S = _velocity_products(sol, twist)
+    return (Ld * Ld - S) / sol.length
 
 
 def twist_dot_from_leg_accels(sol: PoseSolution, twist, lengths_ddot, lengths_dot=None) -> np.ndarray:
@@ -571,8 +577,12 @@ def twist_dot_from_leg_accels(sol: PoseSolution, twist, lengths_ddot, lengths_do
     -------
     twist_dot : ndarray, (6,), (a [m/s^2], omega_dot [rad/s^2]) in {I}.
     """
-    return _solve(sol, np.asarray(lengths_ddot, dtype=float) + _accel_c(sol, twist, lengths_dot),
-                  "forward acceleration")
+    if sol.lu is None:
+        raise KinematicsError("forward acceleration: inverse Jacobian singular")
+    Ld, S = _velocity_products(sol, twist, lengths_dot)
+    # M twist_dot = |l| (Lddot + c) = |l| Lddot + Ldot^2 - S   (M = diag(|l|) J^-1)
+    rhs = sol.length * np.asarray(lengths_ddot, dtype=float) + (Ld * Ld - S)
+    return lapack.dgetrs(sol.lu, sol.piv, rhs)[0]
 
 
 def forward_velocity(geom: PlatformGeometry, pose, lengths_dot) -> np.ndarray:
