@@ -3,13 +3,24 @@
 Each step it counts itself, remembers the input it saw when the step began and the time
 the step ended, and outputs ``y = offset + gain * u_seen + slope * steps``. With
 ``fail_at_step`` or ``nan_at_step`` it fails on purpose (an exception, or a NaN output),
-so a master's error paths can be tested against a real FMU.
+so a master's error paths can be tested against a real FMU; ``inf_at_step``,
+``discard_at_step`` (doStep returns fmi2Discard), ``hang_at_step`` (the step blocks for
+``hang_seconds``, or for ever), ``crash_at_step`` (a segmentation fault of the hosting
+process) and ``exit_at_step`` (the hosting process exits with code 42) cover the faults
+a master must survive or report. The fault parameters come after the other variables, so
+the value references of the original table stay as they were.
 """
 from __future__ import annotations
 
+import ctypes
 import math
+import os
+import time
 
 from ..fmu_adapter import Var, VesAdapter
+
+#: The exit code of the hosting process with ``exit_at_step`` (none of the master's own).
+EXIT_CODE = 42
 
 
 class Probe(VesAdapter):
@@ -30,6 +41,17 @@ class Probe(VesAdapter):
         Var("steps", "integer", "output", "Number of steps taken", None, init_depends_on_inputs=False,
             aliases=("step_count",)),   # a former name, so masters' alias handling can be tested
         Var("flag_seen", "boolean", "output", "Value of flag when the last step began", None),
+        # faults (appended: the value references above are unchanged)
+        Var("inf_at_step", "integer", "parameter", "Output +Inf from this step on (1-based; 0: never)", None, 0),
+        Var("discard_at_step", "integer", "parameter",
+            "doStep returns fmi2Discard in this step (1-based; 0: never)", None, 0),
+        Var("hang_at_step", "integer", "parameter",
+            "Block in this step for hang_seconds (1-based; 0: never)", None, 0),
+        Var("hang_seconds", "real", "parameter", "How long hang_at_step blocks (0: for ever)", "s", 0.0),
+        Var("crash_at_step", "integer", "parameter",
+            "Crash the hosting process with a segmentation fault in this step (1-based; 0: never)", None, 0),
+        Var("exit_at_step", "integer", "parameter",
+            f"End the hosting process with exit code {EXIT_CODE} in this step (1-based; 0: never)", None, 0),
     ]
 
     def initialize(self) -> None:
@@ -40,20 +62,40 @@ class Probe(VesAdapter):
         self.put("steps", 0)
         self._output()
 
+    def do_step(self, current_time, step_size):
+        done = super().do_step(current_time, step_size)
+        return done and self._steps != self.integer("discard_at_step")
+
     def advance(self, t: float, h: float) -> None:
         self._steps += 1
-        if self._steps == self.integer("fail_at_step"):
-            raise RuntimeError(f"probe failure requested at step {self._steps}")
+        self._fault(self._steps)
         self.put("u_seen", self.scalar("u"))
         self.put("flag_seen", self.boolean("flag"))
         self.put("t_end", t + h)
         self.put("steps", self._steps)
         self._output()
 
+    def _fault(self, step: int) -> None:
+        if step == self.integer("fail_at_step"):
+            raise RuntimeError(f"probe failure requested at step {step}")
+        if step == self.integer("hang_at_step"):
+            seconds = self.scalar("hang_seconds")
+            if seconds > 0:
+                time.sleep(seconds)
+            else:
+                while True:
+                    time.sleep(3600.0)
+        if step == self.integer("crash_at_step"):
+            ctypes.string_at(0)          # reads address 0: SIGSEGV
+        if step == self.integer("exit_at_step"):
+            os._exit(EXIT_CODE)
+
     def _output(self) -> None:
         y = self.scalar("offset") + self.scalar("gain") * self.scalar("u_seen") \
             + self.scalar("slope") * self._steps
-        nan_at = self.integer("nan_at_step")
+        nan_at, inf_at = self.integer("nan_at_step"), self.integer("inf_at_step")
         if nan_at and self._steps >= nan_at:
             y = math.nan
+        elif inf_at and self._steps >= inf_at:
+            y = math.inf
         self.put("y", y)
