@@ -90,6 +90,7 @@ def records():
     return {0.01: noise_record(p, 0.01, 200.0), 0.001: noise_record(p, 0.001, 100.0)}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("h", [0.01, 0.001])
 def test_sample_sigma_matches_density_times_sqrt_enbw(records, h):
     x = records[h]
@@ -100,6 +101,7 @@ def test_sample_sigma_matches_density_times_sqrt_enbw(records, h):
     np.testing.assert_allclose(np.mean(x, axis=0) / sig, 0.0, atol=0.05)  # zero mean (loose)
 
 
+@pytest.mark.slow
 def test_sigma_does_not_depend_on_the_step(records):
     # Pool the six independent channels: mean of s_i / sigma_i has std v / sqrt(6).
     sig = sigma_counts_expected(RAW["noise"]["density"])

@@ -47,6 +47,7 @@ def pulse_response(omega, zeta, force, width, t):
     return step_response(t) - np.where(t >= width, step_response(t - width), 0.0)
 
 
+@pytest.mark.slow
 def test_with_no_robot_every_mode_follows_its_closed_form_pulse_response():
     p = params_of(UNBERTH.truncated(6))
     wrench = np.array([20.0, -10.0, 5.0, 3.0, -2.0, 1.0])

@@ -65,6 +65,7 @@ def test_inverse_kinematics_matches_loop_closure():
         )
 
 
+@pytest.mark.slow
 def test_forward_kinematics_round_trip_reachable_workspace():
     """FK(IK(x)) = x to 1e-9 m / 1e-9 rad from guess = home.
 
@@ -87,6 +88,7 @@ def test_forward_kinematics_round_trip_reachable_workspace():
     assert worst <= 1e-9
 
 
+@pytest.mark.slow
 def test_forward_kinematics_full_box_solves_constraints():
     """Over the whole box (corners included) FK always returns an exact solution.
 

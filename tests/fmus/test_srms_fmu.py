@@ -15,6 +15,7 @@ from conftest import ROOT, edit
 DIRECT = (ROOT / "scenarios" / "srms_unberth_puma560_direct.toml").read_text()
 
 
+@pytest.mark.slow
 def test_the_direct_scenario_is_its_cores_step_for_step(write_scenario):
     text = edit(DIRECT, "stop = 15\n", "stop = 1\n")
     text = edit(text, '"srms.eta[1:6]"]', '"srms.eta[1:6]", "srms.eta[11:12]", "srms.n_modes"]')

@@ -71,6 +71,7 @@ def test_osp_config_is_valid_against_libcosims_schema(write_scenario, tmp_path):
     assert len(doc.findall("o:Connections/o:VariableConnection", ns)) == 2
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("config", ["osp", "ssp"])
 def test_probes_agree_bit_for_bit_at_nanosecond_steps(write_scenario, config):
     path = write_scenario(PROBES.format(base="1/2000", fast="1/2000"))
@@ -97,6 +98,7 @@ def test_probes_agree_bit_for_bit_at_nanosecond_steps(write_scenario, config):
         assert np.array_equal(d[f"{inst}.t_end"], grid), inst
 
 
+@pytest.mark.slow
 def test_libcosim_time_is_whole_nanoseconds(write_scenario):
     path = write_scenario(PROBES.format(base="1/2900", fast="1/2900"))
     lib = run_libcosim(path)
@@ -149,6 +151,7 @@ def _leg_loop_pulse_peak(kp: float, valve_gain_m_s_per_mA: float, tau: float, cu
     return float(np.max(c[n:] - c[:-n]))
 
 
+@pytest.mark.slow
 def test_z_sine_in_libcosim_agrees_within_the_nanosecond_rounding(z_sine_runs):
     """What the 344 827 ns base step changes, and the bounds that follow:
 
@@ -291,6 +294,7 @@ to = "p.u"
 """
 
 
+@pytest.mark.slow
 def test_initialization_of_an_algebraic_loop_differs(write_scenario):
     # p.y = 1 + u_p / 2 and q.y = 1 + u_q / 4 at t = 0 (the probe's initial outputs depend
     # on its input), connected in a loop: the fixed point (12/7, 10/7) is reached only in

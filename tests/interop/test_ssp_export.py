@@ -167,6 +167,7 @@ def test_schema_check_can_fail():
     assert len(errors) == 1 and "outlet" in errors[0]
 
 
+@pytest.mark.slow
 def test_z_sine_runs_bit_identically_from_its_export(z_sine_ssp):
     scenario, path = z_sine_ssp
     direct = master.simulate(Z_SINE)
@@ -178,6 +179,7 @@ def test_z_sine_runs_bit_identically_from_its_export(z_sine_ssp):
     assert_identical(master.simulate(loaded), direct)
 
 
+@pytest.mark.slow
 def test_probe_scenario_round_trips_every_setting_through_the_cli(write_scenario, tmp_path, capsys):
     path = write_scenario(PROBES, "probes")
     archive = tmp_path / "out" / "probes.ssp"

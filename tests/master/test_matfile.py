@@ -4,6 +4,7 @@ from __future__ import annotations
 import tracemalloc
 
 import numpy as np
+import pytest
 from scipy.io import loadmat
 
 from master.writers import Columns, MatWriter
@@ -23,6 +24,7 @@ def test_results_mat_reads_back_exactly(tmp_path):
     assert np.array_equal(m["time_"][0, 0]["flag"], data[:, 4:5])    # an instance named "time"
 
 
+@pytest.mark.slow
 def test_a_large_result_is_written_in_bounded_memory(tmp_path):
     rows, cols = 200_000, 21                      # 34 MB of rows on disk
     path = tmp_path / "rows.f64"

@@ -50,6 +50,7 @@ def test_csv_text_is_numpy_savetxt_s_and_every_write_is_whole_rows(tmp_path):
     assert writes and all(b.endswith(b"\n") and b.count(b"\n") <= CsvWriter.WRITE_ROWS for b in writes)
 
 
+@pytest.mark.slow
 @linux_only
 def test_streaming_csv_does_not_grow_the_heap(tmp_path):
     """np.savetxt into a StringIO made the C heap grow by 30 to 40 MB over an hour's
@@ -68,6 +69,7 @@ def test_streaming_csv_does_not_grow_the_heap(tmp_path):
     assert peak < 8, f"the heap grew by {peak:.1f} MiB"
 
 
+@pytest.mark.slow
 @linux_only
 def test_mat_writer_keeps_few_pages_of_a_memory_mapped_spool_resident(tmp_path, monkeypatch):
     rows, cols = 80_000, 61                       # 39 MB of rows on disk

@@ -66,6 +66,7 @@ def _assert_demanding(b: dict) -> None:
         assert v.max() > 1.0 and v.min() < -0.7    # near the saturated 1.20 / 0.78 m/s
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("config", CONFIGS)
 def test_unquantized_agrees_with_the_python_fmu_to_1e_12(paths, config):
     a, b = run(paths, config, False, "c"), run(paths, config, False, "py")
@@ -165,6 +166,7 @@ def _check_quantized(a: dict, b: dict, config: str) -> int:
     return k0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("config", CONFIGS)
 def test_quantized_within_one_count_and_one_digit(paths, config):
     a, b = run(paths, config, True, "c"), run(paths, config, True, "py")

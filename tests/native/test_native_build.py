@@ -89,6 +89,7 @@ def test_runs_in_fmpy_simulate_fmu_with_default_inputs(fmu):
         assert np.allclose(result[name], python[name], rtol=1e-13, atol=1e-15), name
 
 
+@pytest.mark.slow
 def test_sources_in_the_fmu_compile_on_their_own(fmu, tmp_path):
     """The sources/ folder (FMI 2.0 section 2.3) builds a working binary with nothing else."""
     copy = tmp_path / "rebuilt.fmu"
@@ -109,6 +110,7 @@ def test_sources_in_the_fmu_compile_on_their_own(fmu, tmp_path):
     assert a["leg.counts[6]"][-1] == HOME_COUNTS + 600  # initialized at rest at its command
 
 
+@pytest.mark.slow
 def test_rebuilds_only_when_its_sources_change(tmp_path, monkeypatch):
     path = native.build_native_actuators(tmp_path)
     stamp = path.stat().st_mtime_ns

@@ -41,6 +41,7 @@ def host(tmp_path_factory) -> Path:
     return exe
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("step", [1, 29])
 def test_c_host_runs_clean_and_matches_fmpy(host, step):
     proc = subprocess.run([str(host), "2900", str(step)], capture_output=True, text=True, timeout=300,

@@ -13,6 +13,7 @@ from __future__ import annotations
 import re
 
 import numpy as np
+import pytest
 
 import master
 from conftest import ROOT, load_analysis
@@ -37,6 +38,7 @@ def swapped_in(tmp_path):
     return path
 
 
+@pytest.mark.slow
 def test_z_sine_with_the_native_fmu_gives_the_python_fmus_results(tmp_path):
     native_run = master.simulate(swapped_in(tmp_path))
     python_run = master.simulate(SCENARIO)

@@ -13,6 +13,19 @@ from ves_cosim.cli import main
 from master.compare import compare, load_tolerances, read_results
 
 SCENARIOS = regression.scenario_files()
+#: scenarios simulating more than this run in the slow tier (pytest -m "not slow" skips them)
+QUICK_SIMULATED_S = 1.0
+
+
+def _simulated_s(path) -> float:
+    import tomllib
+    sim = tomllib.loads(path.read_text())["simulation"]
+    return float(sim["stop"]) - float(sim.get("start", 0))
+
+
+def _golden_param(path):
+    slow = _simulated_s(path) > QUICK_SIMULATED_S
+    return pytest.param(path, id=path.stem, marks=[pytest.mark.slow] if slow else [])
 
 
 def test_every_scenario_has_a_golden():
@@ -20,13 +33,14 @@ def test_every_scenario_has_a_golden():
     assert not missing, f"no golden for {missing}: run ves-cosim regress --update"
 
 
-@pytest.mark.parametrize("scenario", SCENARIOS, ids=[p.stem for p in SCENARIOS])
+@pytest.mark.parametrize("scenario", [_golden_param(p) for p in SCENARIOS])
 def test_scenario_matches_its_golden(scenario):
     deviations, message = regression.check(scenario)
     assert message is None, message
     assert deviations and all(d.passed for d in deviations)
 
 
+@pytest.mark.slow
 def test_a_changed_parameter_fails_naming_scenario_variable_time_and_deviation(tmp_path):
     original = regression.SCENARIO_DIR / "trajectory_z_sine.toml"
     changed = tmp_path / "trajectory_z_sine.toml"
@@ -42,6 +56,7 @@ def test_a_changed_parameter_fails_naming_scenario_variable_time_and_deviation(t
     assert not pose.passed and pose.max_abs > 1e-3
 
 
+@pytest.mark.slow
 def test_compare_cli_reports_failures_and_plots_them(tmp_path, capsys):
     original = regression.SCENARIO_DIR / "trajectory_z_sine.toml"
     changed = tmp_path / "changed.toml"

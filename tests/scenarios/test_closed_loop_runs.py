@@ -69,6 +69,7 @@ def _wrench_run(write_scenario, trajectory: str, q: list[float]):
     return master.simulate(write_scenario(text))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", ["static pose", "z sine"])
 def test_dynamic_wrench_equals_the_robot_s_within_the_quantization_bound(write_scenario, case):
     if case == "static pose":
@@ -98,6 +99,7 @@ def test_dynamic_wrench_equals_the_robot_s_within_the_quantization_bound(write_s
         assert np.max(np.abs(ref[:, 2])) > 20 * bound[2]  # a real dynamic wrench was measured
 
 
+@pytest.mark.slow
 def test_puma_on_the_emulated_base_follows_the_monolithic_reference():
     analysis = load_analysis("puma_on_msd")
     golden = read_results(golden_path(ROOT / "scenarios" / "puma_on_msd.toml"))

@@ -21,6 +21,7 @@ def read_csv(path):
     return np.genfromtxt(path, delimiter=",", names=True, deletechars="")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("scenario,index", [("trajectory_z_sine", 3), ("trajectory_alpha_sine", 4)])
 def test_sine_tracking_lags_as_the_linear_loop_predicts(scenario, index, tmp_path):
     assert run_cli(ROOT / "scenarios" / f"{scenario}.toml", tmp_path) == 0
@@ -41,6 +42,7 @@ def test_sine_tracking_lags_as_the_linear_loop_predicts(scenario, index, tmp_pat
     assert manifest["status"] == "ok" and manifest["instances"]["actuators"]["steps_taken"] == 8700
 
 
+@pytest.mark.slow
 def test_ramp_reaches_and_holds_the_commanded_pose(tmp_path):
     assert run_cli(ROOT / "scenarios" / "trajectory_ramp.toml", tmp_path, "--no-plots") == 0
     r = read_csv(tmp_path / "results.csv")
@@ -54,6 +56,7 @@ def test_ramp_reaches_and_holds_the_commanded_pose(tmp_path):
     assert np.max(np.abs(cmd[late, 3:] - sim[late, 3:])) < np.radians(0.05)
 
 
+@pytest.mark.slow
 def test_command_beyond_workspace_trips_the_motion_limit_and_holds(tmp_path):
     assert run_cli(ROOT / "scenarios" / "workspace_limit_hold.toml", tmp_path, "--no-plots") == 0
     r = read_csv(tmp_path / "results.csv")
@@ -71,6 +74,7 @@ def test_command_beyond_workspace_trips_the_motion_limit_and_holds(tmp_path):
     assert abs(r["actuators.platform.pose[3]"][-1] - z_hold) < 5e-4  # the platform settles there
 
 
+@pytest.mark.slow
 def test_stop_condition_on_safety_ends_the_run(tmp_path, capsys):
     text = (ROOT / "scenarios" / "workspace_limit_hold.toml").read_text()
     text = text.replace('algorithm = "jacobi"',
@@ -87,6 +91,7 @@ def test_stop_condition_on_safety_ends_the_run(tmp_path, capsys):
     assert json.loads((out / "manifest.json").read_text())["status"] == "stopped"
 
 
+@pytest.mark.slow
 def test_fmi3_builds_give_identical_results(tmp_path):
     import master
     text = (ROOT / "scenarios" / "trajectory_z_sine.toml").read_text()
