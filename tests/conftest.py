@@ -27,6 +27,20 @@ def write_scenario(tmp_path):
 ROOT = Path(__file__).resolve().parents[1]
 
 
+def probe_pair(stop="1", step="0.001", record=("a.y", "b.u_seen"), a_parameters: str = "",
+               extra: str = "") -> str:
+    """The scenario many master tests start from: two probe FMUs at one step, ``a.y``
+    driving ``b.u``, the ``record`` variables recorded; ``a_parameters`` are lines of
+    ``[instances.a.parameters]``, ``extra`` is appended (plots, more tables)."""
+    params = f"[instances.a.parameters]\n{a_parameters}\n" if a_parameters else ""
+    variables = ", ".join(f'"{v}"' for v in record)
+    return (f"[simulation]\nstop = {stop}\n"
+            f'[instances.a]\ncomponent = "probe"\nstep = {step}\n{params}'
+            f'[instances.b]\ncomponent = "probe"\nstep = {step}\n'
+            f'[[connections]]\nfrom = "a.y"\nto = "b.u"\n'
+            f"[record]\nvariables = [{variables}]\n{extra}")
+
+
 def load_analysis(name: str):
     """Import a script of analysis/ (not an installed package; it lives beside the tests)."""
     import importlib

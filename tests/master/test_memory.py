@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from conftest import probe_pair
 from master import matfile
 from master.writers import Columns, CsvWriter, MatWriter
 
@@ -133,21 +134,7 @@ def test_plots_are_released_one_by_one_and_drawn_as_before(tmp_path, write_scena
         assert np.array_equal(plt.imread(tmp_path / plot.file), plt.imread(tmp_path / f"ref_{plot.file}")), plot.file
 
 
-SCENARIO = """
-[simulation]
-stop = 1
-[instances.a]
-component = "probe"
-step = 0.001
-[instances.b]
-component = "probe"
-step = 0.001
-[[connections]]
-from = "a.y"
-to = "b.u"
-[record]
-variables = ["a.y", "b.u_seen"]
-
+SCENARIO = probe_pair(extra="""
 [[plots]]
 file = "both.png"
 title = "both"
@@ -159,4 +146,4 @@ file = "diff.png"
 title = "difference"
 difference = ["a.y", "b.u_seen"]
 scale = 1000.0
-"""
+""")

@@ -13,25 +13,11 @@ import numpy as np
 import pytest
 
 import master
+from conftest import probe_pair
 from master.execution import Execution
 
-LONG_PROBES = """
-[simulation]
-stop = 2000
-[instances.a]
-component = "probe"
-step = 0.001
-[instances.a.parameters]
-slope = 0.001
-[instances.b]
-component = "probe"
-step = 0.001
-[[connections]]
-from = "a.y"
-to = "b.u"
-[record]
-variables = ["a.y", "a.steps", "b.u_seen", "b.flag_seen"]
-"""
+LONG_PROBES = probe_pair(stop=2000, a_parameters="slope = 0.001",
+                         record=("a.y", "a.steps", "b.u_seen", "b.flag_seen"))
 
 
 @pytest.mark.slow

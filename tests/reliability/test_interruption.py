@@ -12,23 +12,10 @@ import numpy as np
 import pytest
 
 import master
+from conftest import probe_pair
 from master.interrupts import Interrupted
 
-LONG = """
-[simulation]
-stop = 2000
-[instances.a]
-component = "probe"
-step = 0.001
-[instances.b]
-component = "probe"
-step = 0.001
-[[connections]]
-from = "a.y"
-to = "b.u"
-[record]
-variables = ["a.steps", "b.u_seen"]
-"""
+LONG = probe_pair(stop=2000, record=("a.steps", "b.u_seen"))
 
 
 def _run_and_signal(write_scenario, tmp_path, signum):

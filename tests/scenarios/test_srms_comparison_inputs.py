@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from components.srms.modal_data import load_modal_data, write_modal_data
-from tests.conftest import edit
+from conftest import edit
 from ves_cosim import srms_comparison as sc
 from ves_cosim.paths import SCENARIO_DIR
 
