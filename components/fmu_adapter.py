@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 import operator
+import sys
 from dataclasses import dataclass
 from fractions import Fraction
 
@@ -42,6 +43,9 @@ class Var:
     init_depends_on_inputs: bool = True  #: outputs: do initial values depend on the inputs?
     #: former names kept for one release as FMI aliases (same value reference), deprecated
     aliases: tuple[str, ...] = ()
+    #: a String parameter naming a file the FMU writes: declared in the model description
+    #: (vendor annotation, docs/ARCHITECTURE.md) so that a master can confine it
+    output_file: bool = False
 
     @property
     def effective_variability(self) -> str:
@@ -103,6 +107,19 @@ def keep_alive(namespace: dict) -> None:
     _KEPT.append(namespace)
 
 
+def forget_repeated_path(folder: str | None) -> None:
+    """Keep an FMU's resources folder on ``sys.path`` once.
+
+    pythonfmu and pythonfmu3 put the resources folder in front of ``sys.path`` at every
+    instantiation and never take it out, so a process that runs an FMU a thousand times
+    had it a thousand times on the path (memory, and every later import searching it).
+    The first entry stays, which is all the FMU's imports need (its modules are imported
+    at the first instantiation)."""
+    if folder:
+        while sys.path.count(folder) > 1:
+            sys.path.remove(folder)
+
+
 class VesAdapter:
     """Base class of every VES FMU adapter, independent of the FMI version.
 
@@ -122,6 +139,7 @@ class VesAdapter:
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
+        forget_repeated_path(kwargs.get("resources"))
         self.modelName = self.MODEL_NAME or type(self).__name__
         self.description = self.DESCRIPTION
         table = type(self).VARIABLES

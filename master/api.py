@@ -11,6 +11,7 @@ results are attached to the exception as ``exc.results`` (and, for ``run``, alre
 """
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -54,7 +55,7 @@ def simulate(scenario: str | Path | Scenario, progress: bool = False) -> np.ndar
 
 def default_out_dir(scenario: Scenario) -> Path:
     """``output.directory`` (inside the scenario's folder) or ``results/<scenario name>/``."""
-    return Path(scenario.directory) if scenario.directory else Path("results") / scenario.name
+    return scenario.default_output_folder
 
 
 def _status(outcome: RunOutcome) -> tuple[str, str]:
@@ -123,6 +124,8 @@ def run(scenario: str | Path | Scenario, out_dir: str | Path | None = None,
     with the results attached)."""
     sc = scenario if isinstance(scenario, Scenario) else load(scenario)
     out = Path(out_dir) if out_dir is not None else default_out_dir(sc)
+    if sc.output_folder is None or Path(os.path.realpath(sc.output_folder)) != Path(os.path.realpath(out)):
+        sc.bind_output(out)     # the files FMUs write go beside this run's results
     files = _Files(sc, out, plots)
     outcome = Execution(sc, progress=progress, sinks=files.open).run()
     if files.opened:

@@ -17,7 +17,7 @@ from .errors import Problem
 
 @dataclass(frozen=True)
 class Limits:
-    """Largest inputs the master accepts (all checked at load)."""
+    """Largest inputs the master accepts, and where a run may write (all checked at load)."""
 
     #: base ticks from start to stop: 10^9 is 96 h at 2900 Hz (the 24 h drift run needs 2.5e8)
     max_ticks: int = 10**9
@@ -25,6 +25,13 @@ class Limits:
     max_file_bytes: int = 16 << 20
     #: nesting of tables and arrays in a TOML file (a scenario needs 4)
     max_depth: int = 32
+    #: the run's output folder, where relative output-file parameters resolve
+    #: (:mod:`.output_files`); None: the scenario's default (``output.directory`` or
+    #: ``results/<name>``). The CLI's ``--out``.
+    output_folder: str | None = None
+    #: folders beyond the scenario's and the output folder that FMUs may be told to write
+    #: into (the CLI's ``--allow-write``)
+    write_folders: tuple[str, ...] = ()
 
 
 DEFAULT_LIMITS = Limits()

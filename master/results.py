@@ -1,9 +1,11 @@
 """The run manifest, the scenario's plots and summaries (the row files: :mod:`.writers`)."""
 from __future__ import annotations
 
+import functools
 import gc
 import hashlib
 import json
+import os
 import platform
 import sys
 from importlib import metadata
@@ -11,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .errors import StopConditionMet
 from .matfile import column as read_column, release_heap
 from .scenario import Scenario
 from .timebase import format_time
@@ -18,14 +21,44 @@ from .timebase import format_time
 _PACKAGES = ("ves-cosim", "numpy", "scipy", "fmpy", "pythonfmu", "pythonfmu3", "matplotlib", "libcosimpy")
 
 
-def package_versions() -> dict[str, str]:
+@functools.lru_cache(maxsize=1)
+def _installed_versions() -> tuple[tuple[str, str], ...]:
+    # read once per process: each lookup parses a distribution's metadata (some 6 ms),
+    # twice per run for eight packages, and the installed versions do not change under
+    # a running process in any way a manifest could follow
     versions = {"python": sys.version.split()[0]}
     for p in _PACKAGES:
         try:
             versions[p] = metadata.version(p)
         except metadata.PackageNotFoundError:
             pass
-    return versions
+    return tuple(versions.items())
+
+
+def package_versions() -> dict[str, str]:
+    """Python's version and those of the packages a run depends on (read once per process)."""
+    return dict(_installed_versions())
+
+
+def _listed(scenario: Scenario, files: list[str]) -> list[str]:
+    """``files`` and the files the FMUs are told to write: by name inside the output
+    folder, else by absolute path (so that the manifest lists every file a run writes)."""
+    folder = Path(os.path.realpath(scenario.output_folder)) if scenario.output_folder is not None else None
+    extra = []
+    for path in scenario.output_paths().values():
+        p = Path(path)
+        name = p.relative_to(folder).as_posix() if folder is not None and folder in p.parents else path
+        if name not in files and name not in extra:
+            extra.append(name)
+    return list(files) + extra
+
+
+def _stop(outcome) -> dict | None:
+    """The stop condition that ended the run, when, and the reported values."""
+    error = outcome.error if outcome is not None else None
+    if not isinstance(error, StopConditionMet):
+        return None
+    return {"condition": error.condition, "time": error.time, "report": dict(error.report)}
 
 
 def manifest(scenario: Scenario, status: str, message: str, files: list[str], outcome=None) -> dict:
@@ -74,7 +107,9 @@ def manifest(scenario: Scenario, status: str, message: str, files: list[str], ou
         "rows": int(len(outcome.data)) if outcome is not None else 0,
         "summary": (summary(outcome.data, outcome.names, [str(r) for r in scenario.summarize])
                     if outcome is not None and len(outcome.data) else {}),
-        "files": files,
+        "stop": _stop(outcome),
+        "output_files": scenario.output_paths(),
+        "files": _listed(scenario, files),
     }
     return content
 

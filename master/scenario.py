@@ -19,6 +19,7 @@ from .errors import Problem, Problems, ScenarioError
 from .limits import DEFAULT_LIMITS, Limits, read_toml
 from .fmi import FmuFile, Variable
 from .names import Ref, expand, split_instance, suggest
+from . import output_files as outfiles
 from .resolver import ComponentResolver, domain_problems
 from .timebase import MAX_TICKS_PER_STEP, format_time, fraction_gcd, parse_time, ticks
 from .writers import WRITERS
@@ -43,6 +44,7 @@ class Instance:
     step: Fraction
     decimation: int = 1
     parameters: dict[str, object] = field(default_factory=dict)  #: scalar name -> value
+    keys: dict[str, str] = field(default_factory=dict)  #: scalar name -> the scenario key that sets it
 
     @property
     def variables(self) -> dict[str, Variable]:
@@ -112,6 +114,39 @@ class Scenario:
     plots: list[Plot]
     #: things that load but deserve attention (e.g. a deprecated variable name), file and key
     warnings: list[Problem] = field(default_factory=list)
+    #: String parameters naming files the FMUs write (:mod:`.output_files`), as given
+    output_files: list[outfiles.OutputFile] = field(default_factory=list)
+    #: the output folder those files are resolved against (see :meth:`bind_output`)
+    output_folder: Path | None = None
+    #: where relative FMU and data paths resolve (the scenario file's folder)
+    folder: Path | None = None
+    #: further folders FMUs may write into (``Limits.write_folders``)
+    write_folders: tuple[str, ...] = ()
+
+    @property
+    def default_output_folder(self) -> Path:
+        """``output.directory`` (inside the scenario's folder) or ``results/<scenario name>``."""
+        return default_output_folder(self.name, self.directory)
+
+    def bind_output(self, folder: str | Path, write_folders=None) -> None:
+        """Resolve the output-file parameters (:mod:`.output_files`) against the run's
+        output folder ``folder``; raise ``ScenarioError`` if one leaves the folders a run
+        may write to (``write_folders``, if given, replaces ``Limits.write_folders``).
+        ``load`` binds the folder its limits name (default: the scenario's default); a
+        run into another folder binds that one before it starts."""
+        if write_folders is not None:
+            self.write_folders = tuple(str(f) for f in write_folders)
+        problems = Problems(str(self.path))
+        resolved = outfiles.resolve(problems, self.output_files, Path(folder), self.folder or self.path.parent,
+                                    self.write_folders, reserved_files(self.formats, self.plots))
+        problems.raise_if_any()
+        _apply(self.instances, self.output_files, resolved)
+        self.output_folder = Path(folder)
+
+    def output_paths(self) -> dict[str, str]:
+        """``instance.variable`` -> the absolute path of each file the FMUs are told to write."""
+        return {f.ref: str(self.instances[f.instance].parameters[f.variable]) for f in self.output_files
+                if self.instances[f.instance].parameters.get(f.variable)}
 
     @property
     def n_ticks(self) -> int:
@@ -234,9 +269,14 @@ def scenario_from_data(data: dict, path: Path, text: str, components: ComponentR
                    for r in _refs(c, f"simulation.stop_report[{i}]", item, instances)]
     formats, directory = _output(c, data, base_dir)
     plots = _plots(c, data, instances)
+    files = _output_files(c, instances)
+    output_folder = Path(limits.output_folder) if limits.output_folder else default_output_folder(path.stem, directory)
+    resolved = outfiles.resolve(c, files, output_folder, base_dir, limits.write_folders,
+                                reserved_files(formats, plots))
 
     if c.problems:
         raise ScenarioError(c.problems)
+    _apply(instances, files, resolved)
 
     # plotted and reported variables are always recorded
     for ref in [r for p in plots for r in p.signals + (p.difference or ())] + stop_report + summarize:
@@ -247,7 +287,8 @@ def scenario_from_data(data: dict, path: Path, text: str, components: ComponentR
         start=start, stop=stop, base_step=base_step, algorithm=algorithm, order=order, seed=seed,
         instances=instances, connections=connections, shared=shared, record_interval=record_interval,
         record=record, summarize=summarize, stop_conditions=stop_conditions, stop_report=stop_report,
-        formats=formats, directory=directory, plots=plots, warnings=c.warnings)
+        formats=formats, directory=directory, plots=plots, warnings=c.warnings, output_files=files,
+        output_folder=output_folder, folder=base_dir, write_folders=tuple(str(f) for f in limits.write_folders))
     for w in c.warnings:
         _log.warning("%s", w)
     problems = domain_problems(components, scenario)
@@ -393,6 +434,7 @@ def _instance_values(c: _Collector, spec: dict, inst: Instance, where: str, base
                     c.add(label if len(names) == 1 else f"{label} ({n})", problem)
                 else:
                     inst.parameters[n] = v
+                    inst.keys[n] = label
 
 
 def _settable(var: Variable, table_key: str, allowed: tuple[str, ...]) -> str | None:
@@ -598,6 +640,7 @@ def _shared_parameters(c: _Collector, data: dict, instances: dict[str, Instance]
                     c.add(label, f"'{ref}' is bound twice")
                     continue
                 inst.parameters[ref.variable] = value
+                inst.keys[ref.variable] = label
                 targets.append(ref)
         result.append(SharedParameter(name, spec["value"], tuple(targets), str(spec.get("description", ""))))
     return result
@@ -671,6 +714,42 @@ def _output(c: _Collector, data: dict, base_dir: Path) -> tuple[list[str], str |
                   "writes only below its own folder (name any other folder on the command line: --out)")
         directory = resolved
     return formats, directory
+
+
+def default_output_folder(name: str, directory: str | None) -> Path:
+    """Where a run writes unless told otherwise: ``output.directory`` or ``results/<name>``."""
+    return Path(directory) if directory else Path("results") / name
+
+
+def reserved_files(formats: list[str], plots: list[Plot]) -> list[str]:
+    """The files a run writes into its output folder itself: results, manifest, plots."""
+    return ([WRITERS[f].file_name for f in formats if f in WRITERS] + ["manifest.json", ".manifest.json.partial"]
+            + [p.file for p in plots])
+
+
+def _output_files(c: _Collector, instances: dict[str, Instance]) -> list[outfiles.OutputFile]:
+    """The String parameters each instance's FMU declares as files it writes, with their
+    values (the scenario's, or the FMU's start value) and the key that sets them."""
+    result = []
+    for name, inst in instances.items():
+        for var_name in outfiles.declared(inst.fmu):
+            var = inst.variables.get(var_name)
+            if var is None or var.kind != "string" or var.causality != "parameter":
+                c.add(f"instances.{name}", f"{inst.fmu.path.name} declares {var_name!r} a file it writes, but has "
+                      "no String parameter of that name (a malformed model description)")
+                continue
+            value = inst.parameters.get(var_name, var.start or "")
+            key = inst.keys.get(var_name, f"instances.{name} ({var_name}: the FMU's start value)")
+            result.append(outfiles.OutputFile(name, var_name, str(value), key))
+    return result
+
+
+def _apply(instances: dict[str, Instance], files: list[outfiles.OutputFile],
+           resolved: dict[tuple[str, str], str]) -> None:
+    """Set each output-file parameter to its resolved absolute path."""
+    for f in files:
+        if (f.instance, f.variable) in resolved:
+            instances[f.instance].parameters[f.variable] = resolved[(f.instance, f.variable)]
 
 
 def _text_problem(text) -> str | None:

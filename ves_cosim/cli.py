@@ -29,14 +29,17 @@ from master.interrupts import Interrupted  # noqa: E402
 from .components import BuiltinComponents  # noqa: E402
 
 
-def _load(args):
+def _load(args, output_folder: str | None = None):
+    """Load a scenario; output files FMUs write resolve against ``output_folder`` (the run's
+    ``--out``; None: the scenario's default) and may go into the ``--allow-write`` folders."""
     from master.limits import Limits
+    writable = tuple(getattr(args, "allow_write", None) or ()) + ((output_folder,) if output_folder else ())
     return api.load(args.scenario, components=BuiltinComponents(args.fmu_dir),
-                    limits=Limits(max_ticks=args.max_ticks))
+                    limits=Limits(max_ticks=args.max_ticks, output_folder=output_folder, write_folders=writable))
 
 
 def _cmd_run(args) -> int:
-    scenario = _load(args)
+    scenario = _load(args, args.out)
     out = Path(args.out) if args.out else api.default_out_dir(scenario)
     progress = not args.quiet and sys.stderr.isatty()
     try:
@@ -61,7 +64,7 @@ def _cmd_run(args) -> int:
 
 
 def _cmd_validate(args) -> int:
-    sc = _load(args)
+    sc = _load(args, args.out)
     print(f"{sc.path}: OK ({len(sc.instances)} instances, {len(sc.connections)} connections, "
           f"{sc.n_ticks} ticks of {sc.base_step} s)")
     from .emulation import scenario_verdicts
@@ -166,10 +169,16 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", help="output directory (default: results/<scenario>/)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
+    p.add_argument("--allow-write", action="append", metavar="DIR", default=[],
+                   help="a folder FMUs may write files into besides the scenario's and the output folder "
+                        "(repeatable)")
     p.set_defaults(func=_cmd_run)
 
     p = sub.add_parser("validate", help="load and check a scenario without running it")
     p.add_argument("scenario", type=Path)
+    p.add_argument("--out", help="check the files FMUs write against this output folder (as run --out)")
+    p.add_argument("--allow-write", action="append", metavar="DIR", default=[],
+                   help="as for run")
     p.set_defaults(func=_cmd_validate)
 
     p = sub.add_parser("export-ssp", help="write a scenario as an SSP 1.0 archive (FMUs included)")

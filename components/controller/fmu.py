@@ -75,7 +75,8 @@ class Controller(CoreAdapter):
         *vector("calibration.bias", 6, "real", "parameter",
                 "Channel bias subtracted when no calibration file is given", "count", 0.0, WRENCH_LABELS),
         Var("calibration.output", "string", "parameter",
-            "Calibration mode: file to write the bias and standard deviation to; empty: none", start=""),
+            "Calibration mode: file to write the bias and standard deviation to (relative: in the run's output "
+            "folder); empty: none", start="", output_file=True),
         Var("calibration.samples", "integer", "parameter",
             "Calibration mode: samples per channel (report 2.3: 100)", start=100),
         Var("robot", "string", "parameter",

@@ -22,7 +22,7 @@ SENSOR = sensor_core.load_sensor_params()
 def test_calibration_reproduces_the_committed_file_and_finds_the_bias(tmp_path):
     text = (ROOT / "scenarios" / "calibration.toml").read_text()
     out = tmp_path / "calibration.toml"
-    text = edit(text, '{ path = "../results/calibration.toml" }', f'"{out}"')
+    text = edit(text, '"calibration.output" = "calibration.toml"', f'"calibration.output" = "{out}"')
     scenario = tmp_path / "calibration_run.toml"
     scenario.write_text(text)
     master.simulate(scenario)

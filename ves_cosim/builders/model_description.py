@@ -54,6 +54,33 @@ def _root(cls, component: str, fmi: str, guid: str) -> Element:
     })
 
 
+#: The tool name of this project's annotations in a model description (FMI 2.0
+#: VendorAnnotations/Tool, FMI 3.0 Annotations/Annotation; docs/ARCHITECTURE.md).
+ANNOTATION_TOOL = "org.ves-cosim"
+
+
+def _output_files(parent: Element, table: list[Var]) -> None:
+    """One ``<OutputFile variable="..."/>`` per String parameter that names a file the FMU
+    writes: the master resolves and confines those paths without knowing what they hold."""
+    for v in table:
+        if v.output_file:
+            SubElement(parent, "OutputFile", {"variable": v.name})
+
+
+def _vendor_annotations2(root: Element, table: list[Var]) -> None:
+    """FMI 2.0 section 2.2.6: after DefaultExperiment, before ModelVariables."""
+    if any(v.output_file for v in table):
+        tool = SubElement(SubElement(root, "VendorAnnotations"), "Tool", {"name": ANNOTATION_TOOL})
+        _output_files(tool, table)
+
+
+def _annotations3(root: Element, table: list[Var]) -> None:
+    """FMI 3.0 section 2.4.1: the last element of fmiModelDescription."""
+    if any(v.output_file for v in table):
+        tool = SubElement(SubElement(root, "Annotations"), "Annotation", {"type": ANNOTATION_TOOL})
+        _output_files(tool, table)
+
+
 def _serialize(root: Element) -> bytes:
     indent(root, space="  ")
     return b'<?xml version="1.0" encoding="UTF-8"?>\n' + tostring(root, encoding="utf-8")
@@ -91,6 +118,7 @@ def model_description_xml(cls, identifier: str, guid: str, component: str) -> by
         "canSerializeFMUstate": "false",
     })
     _common(root, cls, table)
+    _vendor_annotations2(root, table)
     mv = SubElement(root, "ModelVariables")
     for vr, v in enumerate(table):
         attrs = {"name": v.name, "valueReference": str(vr), "description": v.description,
@@ -179,6 +207,7 @@ def model_description_xml3(cls, identifier: str, guid: str, component: str) -> b
         deps = _init_dependencies(table, v, lambda u: vr_of[u.name])
         SubElement(ms, "InitialUnknown", {"valueReference": str(vr_of[v.name]),
                                           "dependencies": " ".join(map(str, deps))})
+    _annotations3(root, table)
     return _serialize(root)
 
 
@@ -220,6 +249,8 @@ def _check_table(table: list[Var], component: str) -> None:
             problems.append(f"{where}: parameters and inputs need a start value")
         if v.causality == "calculatedParameter" and v.start is not None:
             problems.append(f"{where}: a calculated parameter has no start value")
+        if v.output_file and (v.kind != "string" or v.causality != "parameter"):
+            problems.append(f"{where}: only String parameters name output files")
         if v.aliases and v.causality != "output":
             problems.append(f"{where}: only outputs keep their former names as aliases")
         for alias in v.aliases:
