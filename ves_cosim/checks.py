@@ -75,10 +75,60 @@ def emulation_warnings(scenario: Scenario) -> list[Problem]:
     return out
 
 
+def _raw(scenario: Scenario, instance: str, name: str):
+    """A parameter's value as the instance will have it (any type): the scenario's, else the start."""
+    inst = scenario.instances[instance]
+    if name in inst.parameters:
+        return inst.parameters[name]
+    var = inst.variables.get(name)
+    return None if var is None else var.start
+
+
+def compensate_robot_problems(scenario: Scenario) -> list[Problem]:
+    """A controller with ``compensate.robot`` on carries the robot in its admittance's modal
+    mass (components/controller/emulation.py), so it needs admittance mode, a modal data file
+    as ``admittance.file``, a ``robot`` and that robot's joint angles on ``robot.q``; a scenario
+    without them is refused, one problem naming the parameter."""
+    from components.controller.emulation import is_modal_data_file
+    from components.robot.model import load_robot
+    problems = []
+    for name, inst in scenario.instances.items():
+        if inst.component != "controller" or str(_raw(scenario, name, "compensate.robot")).lower() != "true":
+            continue
+        why = []
+        mode = _raw(scenario, name, "mode")
+        if mode != "admittance":
+            why.append(f"admittance mode (mode is {mode!r})")
+        path = _raw(scenario, name, "admittance.file")
+        if not path or not is_modal_data_file(path):
+            why.append("an admittance.file that is a modal data file of the emulated structure, got "
+                       + (repr(str(path)) if path else "none (the built-in table 4.1 model)"))
+        robot = _raw(scenario, name, "robot")
+        n = 0
+        if not robot:
+            why.append("a robot (the robot parameter is empty)")
+        else:
+            try:
+                n = load_robot(str(robot)).n
+            except Exception:       # the controller's own initialization says what is wrong with it
+                n = 0
+        connected = {con.target.variable for con in scenario.connections if con.target.instance == name}
+        missing = [f"robot.q[{i}]" for i in range(1, n + 1) if f"robot.q[{i}]" not in connected]
+        if missing:
+            why.append(f"the robot's {n} joint angles connected to {name}.robot.q (not connected: "
+                       f"{', '.join(missing)})")
+        if why:
+            problems.append(Problem(
+                str(scenario.path), _where(scenario, name, "compensate.robot"),
+                f"{name}.compensate.robot (the robot's inertia in the admittance's modal mass) needs "
+                + "; ".join(why)))
+    return problems
+
+
 def check(scenario: Scenario) -> list[Problem]:
     """Every rule of this module: problems refuse the scenario; the emulation's verdicts
     are warnings, added to ``scenario.warnings`` and logged."""
     for w in emulation_warnings(scenario):
         scenario.warnings.append(w)
         _log.warning("%s", w)
-    return leg_gain_problems(scenario)
+    return leg_gain_problems(scenario) + compensate_robot_problems(scenario)

@@ -11,11 +11,21 @@ hold it:
    sampled added-mass loop approaches its continuous stability limit, E.14, only for
    fast sampling; at f/F = 25 the critical mass ratio is 1.08, README);
 3. appendix E's N-DOF condition (E.20) holds for the modes kept: every eigenvalue of
-   ``R = Phi^T M1 Phi`` is at most 1, with M1 the spatial inertia about the flange of the
-   robot, plus the plates above the load cells unless the controller compensates them,
-   at the worst configuration of the robot's motion; while it fails, the highest mode
-   is dropped (:func:`rule_modes`). With many modes the end effector's small rotary
-   inertia (large rotational mode shapes) breaks it.
+   ``R = Phi^T M1 Phi`` is at most 1, with M1 the spatial inertia about the flange of what
+   the admittance gets fed back through the measured wrench: the robot unless the
+   controller compensates it (``compensate.robot``), plus the plates above the load cells
+   unless it compensates them (``compensate.plates``), at the worst configuration of the
+   robot's motion; while it fails, the highest mode is dropped (:func:`rule_modes`). With
+   many modes the end effector's small rotary inertia (large rotational mode shapes)
+   breaks it.
+
+A compensated body is not fed back: the controller adds its inertial wrench under the
+estimated felt acceleration back and (the robot) carries it in the admittance's augmented
+modal mass, where it is implicit (components/controller/emulation.py), so it leaves M1.
+With both compensated M1 is empty and E.20 holds for any modes; rules 1 and 2 still limit
+them (the platform must reproduce the motion; the loaded modes are no faster than the
+structure's, adding mass lowers every frequency). E.20 then says nothing about what the
+compensations leave, the estimate's error times the inertia, which the rule assumes small.
 
 E.20 is the bare zero-order-hold limit; the full VES loop low-passes the fed-back
 acceleration and stays stable somewhat beyond it (README: a critical mass ratio of 1.9
@@ -59,7 +69,14 @@ class Verdict:
     frequencies_hz: tuple         #: of the modes kept
     max_eigenvalue: float         #: largest eigenvalue of Phi^T M1 Phi over the motion (E.20)
     worst_time_s: float
-    plates_included: bool
+    plates_included: bool         #: the plates are in M1 (not compensated)
+    robot_included: bool = True   #: the robot is in M1 (not compensated)
+
+    @property
+    def fed_back(self) -> str:
+        """What M1 holds."""
+        parts = [name for name, on in (("robot", self.robot_included), ("plates", self.plates_included)) if on]
+        return " + ".join(parts) if parts else "nothing: robot and plates compensated"
 
     @property
     def stable(self) -> bool:
@@ -74,7 +91,7 @@ class Verdict:
         return (f"{self.n_modes} of {self.n_modes_file} modes at or below {self.frequency_limit_hz:.3g} Hz "
                 f"({', '.join(f'{f:.3g}' for f in self.frequencies_hz)} Hz); E.20: max eig(Phi^T M1 Phi) = "
                 f"{self.max_eigenvalue:.3g} at t = {self.worst_time_s:.3g} s "
-                f"({'robot + plates' if self.plates_included else 'robot'}) -> "
+                f"({self.fed_back}) -> "
                 + ("stable" if self.stable else "UNSTABLE (an eigenvalue above 1)"))
 
 
@@ -83,10 +100,12 @@ def frequency_limit_hz(control_rate_hz: float) -> float:
 
 
 def verdict(modal_file, robot_model, trajectory, t_end: float, control_rate_hz: float = 100.0,
-            modes: int = 0, max_frequency_hz: float | None = None, mounting=None, plates: bool = True) -> Verdict:
+            modes: int = 0, max_frequency_hz: float | None = None, mounting=None, plates: bool = True,
+            robot: bool = True) -> Verdict:
     """The rule (module docstring) for a modal data file, a robot and its joint motion
     over [0, t_end]: the modes kept by ``modes`` and ``max_frequency_hz`` (None: the rule's
-    frequency limit), and E.20 for them."""
+    frequency limit), and E.20 for them with M1 of the robot (``robot``) and the plates
+    (``plates``): each False when the controller compensates it."""
     data = load_modal_data(modal_file)
     limit = frequency_limit_hz(control_rate_hz)
     kept = select_modes(data, modes, limit if max_frequency_hz is None else max_frequency_hz)
@@ -99,23 +118,23 @@ def verdict(modal_file, robot_model, trajectory, t_end: float, control_rate_hz: 
     worst, worst_t = -np.inf, 0.0
     for t in np.linspace(0.0, t_end, SAMPLES):
         q, _, _ = tr.evaluate(trajectory, float(t))
-        m, c, inertia = mass_properties(robot_model, q)
-        R = phi.T @ (spatial_inertia(m, c, inertia) + plate_M) @ phi
+        robot_M = spatial_inertia(*mass_properties(robot_model, q)) if robot else 0.0
+        R = phi.T @ (robot_M + plate_M) @ phi
         lam = float(np.max(np.linalg.eigvalsh(0.5 * (R + R.T))))
         if lam > worst:
             worst, worst_t = lam, float(t)
     return Verdict(str(modal_file), data.n_modes, limit, kept.n_modes, tuple(map(float, kept.frequencies_hz)),
-                   worst, worst_t, plates)
+                   worst, worst_t, plates, robot)
 
 
 def rule_modes(modal_file, robot_model, trajectory, t_end: float, control_rate_hz: float = 100.0,
-               plates: bool = True) -> Verdict:
+               plates: bool = True, robot: bool = True) -> Verdict:
     """The modes the rule keeps: those within the frequency limit, then fewer from the top
     while E.20 fails (at least one is kept; its verdict then says it fails)."""
-    v = verdict(modal_file, robot_model, trajectory, t_end, control_rate_hz, plates=plates)
+    v = verdict(modal_file, robot_model, trajectory, t_end, control_rate_hz, plates=plates, robot=robot)
     while not v.stable and v.n_modes > 1:
         v = verdict(modal_file, robot_model, trajectory, t_end, control_rate_hz, modes=v.n_modes - 1,
-                    max_frequency_hz=0.0, plates=plates)
+                    max_frequency_hz=0.0, plates=plates, robot=robot)
     return v
 
 
@@ -156,7 +175,8 @@ def scenario_verdicts(scenario) -> dict[str, Verdict]:
         out[name] = verdict(path, model, traj, float(scenario.stop - scenario.start), rate,
                             int(_value(inst, "admittance.modes") or 0),
                             float(_value(inst, "admittance.max_frequency") or 0.0),
-                            plates=not _truthy(_value(inst, "compensate.plates")))
+                            plates=not _truthy(_value(inst, "compensate.plates")),
+                            robot=not _truthy(_value(inst, "compensate.robot")))
     return out
 
 

@@ -31,9 +31,14 @@ the VES keeps, the same frequencies, damping and mode shapes (a mode's sign may 
 case where they disagree is refused, naming both files (:func:`case_inputs`), since the
 comparison would otherwise compare two different arms.
 
-``python -m ves_cosim.srms_comparison [--run] [--out DIR] [--cases ...] [--scenarios DIR]``
-writes the overlays (``<case>_translation.png``, ``<case>_rotation.png``) and
-``comparison.md``; exit 2 when a case's inputs are refused.
+``python -m ves_cosim.srms_comparison [--run] [--set INSTANCE.PARAMETER=VALUE ...] [--out DIR]
+[--cases ...] [--scenarios DIR]`` writes the overlays (``<case>_translation.png``,
+``<case>_rotation.png``) and ``comparison.md``; exit 2 when a case's inputs are refused.
+``--set`` (repeatable, implies ``--run``) runs the VES scenarios with a parameter changed, e.g.
+``--set controller.compensate.robot=true``: the scenario is built from its TOML data with the
+value replaced (:func:`ves_scenario`), the file is not touched; the value is read as a TOML
+value (``true``, ``3``, ``0.5``, ``"text"``), anything else as a string. The comparison's modes
+follow an overridden ``admittance.modes`` or ``admittance.max_frequency``.
 """
 from __future__ import annotations
 
@@ -100,12 +105,56 @@ class CaseInputs:
     modes: ModalData      #: the modes the VES emulates (and the comparison's direct simulation uses)
 
 
-def _instance_parameters(path: Path, component: str) -> dict:
+def parse_override(text: str) -> tuple[str, str, object]:
+    """``"instance.parameter=value"`` -> (instance, parameter, value); the instance is the name
+    before the first dot, the value a TOML value (``true``, ``3``, ``0.5``, ``"x"``) or else the
+    text itself (a string)."""
+    import tomllib
+    target, sep, raw = text.partition("=")
+    instance, dot, parameter = target.strip().partition(".")
+    if not sep or not dot or not instance or not parameter:
+        raise ComparisonInputError(f"--set {text!r}: expected INSTANCE.PARAMETER=VALUE, "
+                                   "e.g. controller.compensate.robot=true")
+    raw = raw.strip()
+    try:
+        value = tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw
+    return instance, parameter, value
+
+
+def _scenario_data(path: Path, overrides=()) -> tuple[str, dict]:
+    """The scenario's text and TOML data, ``overrides`` ((instance, parameter, value), as
+    :func:`parse_override` gives them) applied to the instances' parameters."""
     import tomllib
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        text = path.read_text(encoding="utf-8")
+        data = tomllib.loads(text)
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
         raise ComparisonInputError(f"{path}: cannot read the scenario ({exc})") from None
+    instances = data.get("instances", {})
+    for instance, parameter, value in overrides:
+        if instance not in instances:
+            raise ComparisonInputError(f"{path}: --set {instance}.{parameter}: no instance {instance!r} "
+                                       f"(instances: {', '.join(instances)})")
+        instances[instance].setdefault("parameters", {})[parameter] = value
+    return text, data
+
+
+def ves_scenario(path: Path, overrides=()):
+    """The VES scenario at ``path`` built from its TOML data with ``overrides`` applied
+    (master's ``scenario_from_data``; relative paths resolve from the file's folder as
+    usual). The text kept for its manifest is the file's with the overrides appended as a
+    comment."""
+    from master.resolver import default_resolver
+    from master.scenario import scenario_from_data
+    text, data = _scenario_data(path, overrides)
+    note = "".join(f"\n# --set {i}.{p} = {v!r}" for i, p, v in overrides)
+    return scenario_from_data(data, path, text + note, default_resolver())
+
+
+def _instance_parameters(path: Path, component: str, overrides=()) -> dict:
+    _, data = _scenario_data(path, overrides)
     for inst in data.get("instances", {}).values():
         if inst.get("component") == component:
             return inst.get("parameters", {})
@@ -120,9 +169,10 @@ def _data_path(scenario: Path, value) -> Path:
     return p if p.is_absolute() else scenario.parent / p
 
 
-def case_inputs(case: str, scenario_dir: Path = SCENARIO_DIR) -> CaseInputs:
+def case_inputs(case: str, scenario_dir: Path = SCENARIO_DIR, overrides=()) -> CaseInputs:
     """The two scenarios of a case, their modal data files and the VES's modes, checked to
-    agree (same frame; the VES's modes equal the srms data's first modes).
+    agree (same frame; the VES's modes equal the srms data's first modes); ``overrides``
+    (:func:`parse_override`) apply to the VES scenario.
 
     Raises
     ------
@@ -131,7 +181,7 @@ def case_inputs(case: str, scenario_dir: Path = SCENARIO_DIR) -> CaseInputs:
     """
     ves = scenario_dir / f"srms_{case}_ves.toml"
     direct_path = scenario_dir / f"srms_{case}_direct.toml"
-    cp = _instance_parameters(ves, "controller")
+    cp = _instance_parameters(ves, "controller", overrides)
     sp = _instance_parameters(direct_path, "srms")
     if "admittance.file" not in cp:
         raise ComparisonInputError(f"{ves}: the controller has no admittance.file")
@@ -205,9 +255,11 @@ class Case:
     reference: np.ndarray
 
 
-def simulate(case: str, run: bool = False, scenario_dir: Path = SCENARIO_DIR) -> Case:
+def simulate(case: str, run: bool = False, scenario_dir: Path = SCENARIO_DIR, overrides=()) -> Case:
+    """The case's simulations (module docstring); ``overrides`` (:func:`parse_override`) run
+    the VES scenario with those parameters (a run, whatever ``run`` says)."""
     _, robot = _split(case)
-    inputs = case_inputs(case, scenario_dir)
+    inputs = case_inputs(case, scenario_dir, overrides)
     data = inputs.modes
     n = data.n_modes
     params = plant.PlantParams(data.omega_rad_s, data.damping_ratio, data.phi)
@@ -217,15 +269,15 @@ def simulate(case: str, run: bool = False, scenario_dir: Path = SCENARIO_DIR) ->
     coarse = direct.simulate(params, model, traj, T_END_S, 1 / 290, sample_every=29)     # every 0.1 s
     times = d.time
     ref = coupled.simulate(params, model, traj, T_END_S, times, rtol=1e-9, atol=1e-12)
-    cmd, act = _ves_poses(inputs.ves_scenario, run)
+    cmd, act = _ves_poses(inputs.ves_scenario, run, overrides)
     return Case(case, n, times, flange_motion(cmd), flange_motion(act), d.pose - d.pose[0],
                 coarse.pose - coarse.pose[0], ref.pose - ref.pose[0])
 
 
-def _ves_poses(scenario: Path, run: bool) -> tuple[np.ndarray, np.ndarray]:
-    if run:
+def _ves_poses(scenario: Path, run: bool, overrides=()) -> tuple[np.ndarray, np.ndarray]:
+    if run or overrides:
         import master
-        r = master.simulate(scenario)
+        r = master.simulate(ves_scenario(scenario, overrides) if overrides else scenario)
         cols = {n: r[n] for n in r.dtype.names}
     else:
         from master.compare import read_results
@@ -345,26 +397,36 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m ves_cosim.srms_comparison", description=__doc__.splitlines()[0])
     ap.add_argument("--cases", nargs="*", default=None, help=f"default: all ({', '.join(cases())})")
     ap.add_argument("--run", action="store_true", help="run the VES scenarios instead of reading their goldens")
+    ap.add_argument("--set", dest="overrides", action="append", default=[], metavar="INSTANCE.PARAMETER=VALUE",
+                    help="run the VES scenarios with this parameter value (repeatable; implies --run), "
+                         "e.g. controller.compensate.robot=true")
     ap.add_argument("--out", type=Path, default=Path("results") / "srms_comparison")
     ap.add_argument("--scenarios", type=Path, default=SCENARIO_DIR,
                     help="the folder of the srms_<case>_ves.toml and srms_<case>_direct.toml scenarios")
     args = ap.parse_args(argv)
     names = args.cases or cases()
+    from master.errors import ScenarioError
     try:
+        overrides = tuple(parse_override(o) for o in args.overrides)
         for name in names:
             _split(name)
-            case_inputs(name, args.scenarios)
-    except (ComparisonInputError, ValueError) as exc:
+            inputs = case_inputs(name, args.scenarios, overrides)
+            if overrides:
+                ves_scenario(inputs.ves_scenario, overrides)       # refused here, before any run
+    except (ComparisonInputError, ValueError, ScenarioError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     args.out.mkdir(parents=True, exist_ok=True)
     rows = []
     for name in names:
-        c = simulate(name, args.run, args.scenarios)
+        c = simulate(name, args.run, args.scenarios, overrides)
         plot(c, args.out)
         rows.append(figures(c))
         print(f"{name}: done", file=sys.stderr)
     text = table(rows)
+    if overrides:
+        text = ("VES scenarios run with " + ", ".join(f"{i}.{p} = {v!r}" for i, p, v in overrides)
+                + "\n\n" + text)
     (args.out / "comparison.md").write_text(text + "\n")
     print(text)
     return 0

@@ -97,6 +97,7 @@ __all__ = [
     "modal_model",
     "load_admittance_model",
     "discretize",
+    "with_modal_mass",
     "initial_state",
     "outputs",
     "step",
@@ -484,6 +485,44 @@ def _modal_params(model, h, Phi, k, d, lift) -> AdmittanceParams:
                             Gamma=read_only(Gamma), Cx=ss.Cx, Cv=ss.Cv, Ca=ss.Ca, Da=ss.Da,
                             Phi=read_only(Phi), modal_stiffness=read_only(k),
                             modal_damping=read_only(d), lift=None if lift is None else read_only(lift))
+
+
+def with_modal_mass(params: AdmittanceParams, mass) -> AdmittanceParams:
+    """The modal form discretised again with the modal mass ``mass`` in place of I:
+    ``A eta'' + diag(d) eta' + diag(k) eta = Phi^T W`` (report eq 3.11-3.12, the augmented
+    modal mass of a body the emulated structure carries; :func:`..modal.model.modal_state_space`),
+    the exact ZOH at the same period.
+
+    The state s = (eta, eta_dot) means the same in both, so a state of ``params`` is a state
+    of the result (a run may change the mass between steps and keep its state); the initial
+    condition and ``lift`` are kept.
+
+    Parameters
+    ----------
+    params : AdmittanceParams
+        Modal form (``form == "modal"``).
+    mass : array_like, (n, n)
+        Symmetric positive definite modal mass, - (mass-normalised modes: I for the modes
+        alone).
+
+    Returns
+    -------
+    AdmittanceParams
+
+    Raises
+    ------
+    ValueError
+        A physical-form ``params`` or a mass of the wrong shape.
+    """
+    if params.form != "modal":
+        raise ValueError("a modal mass needs the modal form of the admittance (form 'modal')")
+    n = params.Phi.shape[1]
+    mass = np.asarray(mass, dtype=float)
+    if mass.shape != (n, n):
+        raise ValueError(f"the modal mass must be {n} x {n} (one row per mode), got shape {mass.shape}")
+    ss = modal_state_space(params.modal_stiffness, params.modal_damping, params.Phi, mass=mass)
+    phi, Gamma = zoh(ss.A, ss.B, params.period_s)
+    return replace(params, phi=read_only(phi), Gamma=read_only(Gamma), Ca=ss.Ca, Da=ss.Da)
 
 
 def _physical_params(model, h) -> AdmittanceParams:

@@ -44,6 +44,17 @@ x0, xd0 (``admittance_x0``, ``admittance_xd0``; by default x0 = initial_pose - h
 zero unless an initial pose is given) with the initial acceleration under zero
 wrench (nothing is sampled before t_0).
 
+With ``compensate_robot`` (beyond the report, :mod:`.emulation`) the model's modal mass is
+the augmented A(q) = I + Phi^T M_rb(q) Phi of the robot at the joint angles sampled at
+t_n, frozen over the step (report ch. 3: the mass matrix "does not appreciably change
+during a single simulation time step"), and the dynamic wrench gets the robot's inertial
+wrench under the estimated felt acceleration added back. The discretisation in use is
+state (it follows q): it is rebuilt at every step whose joint angles differ from those it
+was built for (any difference, no threshold: the rebuild, one block exponential of size
+3n, costs a small fraction of the control period, see benchmarks/, and a threshold would
+be an error of its own to justify), and kept while the robot holds still. The initial
+state is built for the initial joint angles.
+
 Platform orientation for the frame rotations: the controller has no forward
 kinematics (the real software never computes the actual pose), so the force
 measurement and the gravity compensation of the step from t_n use the command pose
@@ -103,7 +114,8 @@ from . import admittance as adm
 from . import calibration as cal
 from . import force as fm
 from . import legs
-from .emulation import plates_compensation, plates_rigid_body
+from .emulation import (augmented_modal_mass, plates_compensation, plates_rigid_body, robot_compensation,
+                        robot_rigid_body)
 from .gravity import GravityParams, static_wrench
 from .safety import (
     SafetyCode,
@@ -202,9 +214,14 @@ class ControllerParams:
     compensate_plates : bool
         Add the plates' inertial wrench under the commanded motion back to the dynamic
         wrench (:func:`.emulation.plates_compensation`).
-    plates_response : DiscreteFilter or None
-        The compensation applies the plates' inertia to the commanded acceleration through
-        this filter (:func:`.emulation.platform_response`, at ``period_s``).
+    compensate_robot : bool
+        Add the robot's inertial wrench under the commanded motion back to the dynamic
+        wrench and carry the robot in the admittance's augmented modal mass instead
+        (:mod:`.emulation`; admittance mode, a modal model, a robot).
+    platform_response : DiscreteFilter or None
+        The compensations apply the plates' and the robot's inertia to the commanded
+        acceleration through this filter (:func:`.emulation.platform_response`, at
+        ``period_s``).
     admittance : AdmittanceParams or None
         Derived (not an argument): the model discretised at ``period_s``.
     """
@@ -242,9 +259,13 @@ class ControllerParams:
     # beyond the report: add back the inertial wrench of the plates above the load cells,
     # which the sensor feels and gravity compensation leaves in (.emulation); off as on the hardware
     compensate_plates: bool = False
+    # beyond the report: the robot's rigid-body inertia in the admittance (augmented modal
+    # mass, report eq 3.12) rather than fed back through the measured wrench (.emulation);
+    # off as on the hardware
+    compensate_robot: bool = False
     # how the acceleration the sensor feels follows the command (.emulation.platform_response);
-    # required with compensate_plates
-    plates_response: object | None = None
+    # required with compensate_plates or compensate_robot
+    platform_response: object | None = None
     admittance: adm.AdmittanceParams | None = field(default=None, init=False)
     _plates: tuple | None = field(default=None, init=False, repr=False)
 
@@ -294,9 +315,23 @@ class ControllerParams:
             raise ValueError("force measurement and gravity compensation use different mountings "
                              "(sensor frame); both must come from the same mounting file")
         if self.compensate_plates:
-            if self.plates_response is None:
-                raise ValueError("compensate_plates needs plates_response (emulation.platform_response)")
+            if self.platform_response is None:
+                raise ValueError("compensate_plates needs platform_response (emulation.platform_response)")
             object.__setattr__(self, "_plates", plates_rigid_body(self.gravity.mounting))
+        if self.compensate_robot:
+            if self.mode != "admittance" or self.admittance_model.kind != "modal":
+                raise ValueError("compensate_robot needs admittance mode with modal data as the admittance model "
+                                 f"(the robot joins its modal mass); mode {self.mode!r}"
+                                 + ("" if self.mode != "admittance" else f", {self.admittance_model.kind} data"))
+            if self.gravity.robot is None:
+                raise ValueError("compensate_robot needs the robot model (gravity.robot)")
+            if self.platform_response is None:
+                raise ValueError("compensate_robot needs platform_response (emulation.platform_response)")
+
+    @property
+    def estimates_felt_acceleration(self) -> bool:
+        """True when a compensation needs the estimate of the acceleration the sensor feels."""
+        return self._plates is not None or self.compensate_robot
 
     @property
     def measures_wrench(self) -> bool:
@@ -442,15 +477,43 @@ class ControllerState:
     wrench_measured: np.ndarray = field(default_factory=lambda: _ZERO6)
     wrench_gravity: np.ndarray = field(default_factory=lambda: _ZERO6)
     wrench_dynamic: np.ndarray = field(default_factory=lambda: _ZERO6)
-    #: the plates' compensation filter, one column per coordinate (n_states, 6)
-    plates_filter: np.ndarray | None = None
+    #: the estimate of the felt acceleration (the compensations' platform_response filter),
+    #: one column per coordinate (n_states, 6)
+    felt_filter: np.ndarray | None = None
+    #: with compensate_robot: the admittance discretised for the augmented modal mass in
+    #: use (module doc) and the joint angles it was built for
+    admittance: adm.AdmittanceParams | None = None
+    admittance_q: np.ndarray | None = None
 
 
-def _plates_at_rest(params: "ControllerParams") -> np.ndarray | None:
-    """The plates' compensation filter at rest: the platform is still when the run starts."""
-    if params._plates is None:
+def _felt_at_rest(params: "ControllerParams") -> np.ndarray | None:
+    """The felt-acceleration filter at rest: the platform is still when the run starts."""
+    if not params.estimates_felt_acceleration:
         return None
-    return read_only(np.zeros((params.plates_response.n_states, 6)))
+    return read_only(np.zeros((params.platform_response.n_states, 6)))
+
+
+def _admittance_for(params: "ControllerParams", state: "ControllerState | None", q) -> tuple:
+    """(AdmittanceParams, q) for a step at joint angles q: the model as discretised, or with
+    ``compensate_robot`` the one of the augmented modal mass A(q), rebuilt only when q
+    differs from the angles the state's was built for (module doc)."""
+    if not params.compensate_robot:
+        return params.admittance, None
+    q = _joint_angles(params, q)
+    if state is not None and state.admittance is not None and np.array_equal(q, state.admittance_q):
+        return state.admittance, state.admittance_q
+    body = robot_rigid_body(params.gravity.robot, q, params.gravity.mounting.flange_origin_P)
+    mass = augmented_modal_mass(params.admittance.Phi, body)
+    return adm.with_modal_mass(params.admittance, mass), q
+
+
+def _joint_angles(params: "ControllerParams", q) -> np.ndarray:
+    n = params.gravity.n_joints
+    qa = None if q is None else np.asarray(q, dtype=float).reshape(-1)
+    if qa is None or qa.shape != (n,) or not np.all(np.isfinite(qa)):
+        raise ValueError(f"compensate_robot needs the robot's {n} joint angles (robot.q), got "
+                         f"{None if qa is None else qa.tolist()}")
+    return read_only(qa.copy())
 
 
 def _held(pose) -> TrajectorySample:
@@ -485,7 +548,7 @@ def initial_state(params: ControllerParams,
     outputs : ControllerOutputs
         Valid from t = 0.
     """
-    state = _initial_command(params)
+    state = _initial_command(params, inputs.q)
     wrenches = {}
     if params.force is not None and inputs.adc_counts is not None:
         W_S = _sensor_wrench(params, inputs)
@@ -497,17 +560,21 @@ def initial_state(params: ControllerParams,
     return state, outputs(state)
 
 
-def _initial_command(params: ControllerParams) -> ControllerState:
-    """The state at t = 0 before anything is sampled."""
+def _initial_command(params: ControllerParams, q=None) -> ControllerState:
+    """The state at t = 0 before anything is sampled (q: the initial joint angles)."""
     geom = params.geometry
     model = None
+    admittance, admittance_q = None, None
     calib = cal.initial_state() if params.mode == "calibration" else None
     if params.mode == "trajectory":
         sample = evaluate(params.trajectory, params.initial_pose, 0, params.period_s)
     elif params.mode == "admittance":
+        admittance, admittance_q = _admittance_for(params, None, q)
         # nothing is sampled before t_0: the initial acceleration is under zero wrench
-        model, out = adm.initial_state(params.admittance, adm.AdmittanceInputs(_ZERO6))
+        model, out = adm.initial_state(admittance, adm.AdmittanceInputs(_ZERO6))
         sample = _admittance_sample(params, out)
+        if not params.compensate_robot:
+            admittance = None
     else:
         sample = _held(params.initial_pose)
     q = pose_quantities(geom, sample.pose)
@@ -522,7 +589,9 @@ def _initial_command(params: ControllerParams) -> ControllerState:
             command_twist_dot=read_only(sample.twist_dot),
             model=model,
             calibration=calib,
-            plates_filter=_plates_at_rest(params),
+            felt_filter=_felt_at_rest(params),
+            admittance=admittance,
+            admittance_q=admittance_q,
         )
     home = pose_quantities(geom, geom.home_pose)
     return ControllerState(
@@ -538,7 +607,9 @@ def _initial_command(params: ControllerParams) -> ControllerState:
         details=res.details,
         model=model,
         calibration=calib,
-        plates_filter=_plates_at_rest(params),
+        felt_filter=_felt_at_rest(params),
+        admittance=admittance,
+        admittance_q=admittance_q,
     )
 
 
@@ -589,9 +660,14 @@ def _wrenches(params: ControllerParams, state: ControllerState, inputs: Controll
     measured = fm.wrench_P_to_I(fm.wrench_S_to_P(params.force, W_S), pose)
     static = static_wrench(params.gravity, inputs.q, pose)
     dynamic = measured - static
+    if params.estimates_felt_acceleration:
+        felt = (params.platform_response.C @ state.felt_filter)[0]     # the acceleration felt at t_n
     if params._plates is not None:
-        felt = (params.plates_response.C @ state.plates_filter)[0]     # the acceleration felt at t_n
         dynamic = dynamic + plates_compensation(params._plates, pose, state.command_twist, felt)
+    if params.compensate_robot:
+        body = robot_rigid_body(params.gravity.robot, _joint_angles(params, inputs.q),
+                                params.gravity.mounting.flange_origin_P)
+        dynamic = dynamic + robot_compensation(body, pose, felt)
     return dict(wrench_measured=read_only(measured), wrench_gravity=read_only(static),
                 wrench_dynamic=read_only(dynamic))
 
@@ -653,8 +729,11 @@ def step(params: ControllerParams, state: ControllerState, inputs: ControllerInp
     if params.mode == "trajectory":
         sample = evaluate(params.trajectory, params.initial_pose, n1, params.period_s)
     elif params.mode == "admittance":
-        model, out = adm.step(params.admittance, state.model, adm.AdmittanceInputs(W_dyn), params.period_s)
+        admittance, admittance_q = _admittance_for(params, state, inputs.q)
+        model, out = adm.step(admittance, state.model, adm.AdmittanceInputs(W_dyn), params.period_s)
         sample = _admittance_sample(params, out)
+        if params.compensate_robot:
+            common.update(admittance=admittance, admittance_q=admittance_q)
     else:
         sample = _held(params.initial_pose)
 
@@ -672,9 +751,9 @@ def step(params: ControllerParams, state: ControllerState, inputs: ControllerInp
         ),
         params.period_s,
     )
-    if params._plates is not None:   # the command in force over [t_n, t_n+1) drives the estimate
-        common["plates_filter"] = read_only(params.plates_response.A @ state.plates_filter
-                                            + params.plates_response.B * state.command_twist_dot)
+    if params.estimates_felt_acceleration:   # the command in force over [t_n, t_n+1) drives the estimate
+        common["felt_filter"] = read_only(params.platform_response.A @ state.felt_filter
+                                          + params.platform_response.B * state.command_twist_dot)
     if res.ok:
         new = replace(
             state,

@@ -25,33 +25,69 @@ of the emulation that gravity compensation does not remove (it removes weight on
 to the dynamic wrench when ``compensate_plates`` is on. The controller measures no
 acceleration; it applies the plates' inertia to the commanded acceleration passed through
 a model of how the platform, and then the sensor, follow it (:func:`platform_response`).
+
+**The robot** (``compensate_robot``, beyond the report). The structure emulated carries the
+robot, so the robot's rigid-body inertia belongs to the emulation; but on the VES it reaches
+the admittance only through the measured wrench, ``-M_rb(q) a`` under the acceleration the
+sensor felt, which lags the command by the legs (about 0.1 s), the sensor's filter and the
+sampling. A delayed inertial feedback ``-m a(t - tau)`` adds damping ``m tau omega^2`` (and,
+fed back at the sampling instants, appendix E's instability, E.14/E.20). The option moves that
+inertia into the admittance model instead, as the report's direct simulation of ch. 3 does
+(its "modified admittance model", eqs (3.1)-(3.12), whose input is the wrench due only to
+the robot's motion):
+
+- the controller adds the robot's inertial wrench under the estimated felt acceleration,
+  ``M_rb,P(q) a_est`` (:func:`robot_compensation`; the same :func:`platform_response`
+  estimate the plates use), to the dynamic wrench, which leaves the wrench of the robot's
+  own motion. The velocity products of the carried robot stay in the measurement: the
+  sensor feels them as the structure's end effector would (in ch. 3 they are the forcing
+  ``-b(Phi_l eta')``), small at these rates and not delayed by an estimate;
+- the admittance carries the robot through the augmented modal mass
+  ``A(q) = I + Phi_P^T M_rb,P(q) Phi_P`` (report eq (3.11)-(3.12);
+  :func:`augmented_modal_mass`), with ``M_rb,P`` the robot's spatial inertia about the {P}
+  origin in the axes of {P} at home (:func:`robot_rigid_body`; the flange frame {F} sits at
+  ``flange_origin_P`` with the axes of {P}). Since ``Phi_P = T Phi_E`` and ``T`` moves a
+  rigid body's spatial inertia from {P} to the flange (``M_F = T^T M_P T``),
+  ``Phi_P^T M_P Phi_P = Phi_E^T M_F Phi_E``: the srms plant's augmented mass.
 """
 from __future__ import annotations
 
 import numpy as np
+from scipy import signal
 
 from ..datafile import read_toml
 from ..filters import DiscreteFilter, discretize_transfer_function
 from ..frames import rotation_xyz
+from ..modal.model import augmented_mass
 from ..rigid_body import combined, cross_matrix, spatial_inertia, velocity_wrench
+from ..robot.model import mass_properties
 from ..srms.modal_data import FORMAT as MODAL_FORMAT
 from ..srms.modal_data import load_modal_data, select_modes
 
 
 def platform_response(period_s: float, loop_gain_per_s: float, valve_tau_s: float,
-                      filter_cutoff_rad_s: float, sensor_cutoff_hz: float) -> DiscreteFilter:
+                      filter_cutoff_rad_s: float, sensor_cutoff_hz: float,
+                      acceleration_filters=()) -> DiscreteFilter:
     """How the acceleration the sensor feels follows the commanded one, per coordinate:
     the leg loop K_L / (tau s^2 + s + K_L) (report 2.4, eq (2.17); linearised, one loop
-    gain), filter 1 on the leg reference (2nd-order Butterworth) and the sensor's 2-pole
-    Butterworth, discretised with a zero-order hold at the control period (the command is
-    held over it). The plates' compensation applies the plates' inertia to this estimate
-    rather than to the command itself, which the platform follows about 0.1 s late."""
+    gain), filter 1 on the leg reference (2nd-order Butterworth), the Butterworths
+    ``acceleration_filters`` ((order, cut-off rad/s) each) on the leg accelerations that
+    become the robot's base acceleration (filter 3 of the actuators, :mod:`..actuators.servo`:
+    the sensor feels the filtered one), and the sensor's 2-pole Butterworth, discretised
+    with a zero-order hold at the control period (the command is held over it). The
+    compensations apply the plates' and the robot's inertia to this estimate rather than
+    to the command itself, which the platform follows about 0.1 s late (filter 3 adds some
+    2/30 s more)."""
     K, tau = float(loop_gain_per_s), float(valve_tau_s)
     wc, ws = float(filter_cutoff_rad_s), 2.0 * np.pi * float(sensor_cutoff_hz)
     num = K * wc * wc * ws * ws
     den = np.polymul(np.polymul([tau, 1.0, K], [1.0, np.sqrt(2.0) * wc, wc * wc]),
                      [1.0, np.sqrt(2.0) * ws, ws * ws])
-    return discretize_transfer_function([num], den, period_s)
+    num = [num]
+    for order, cutoff in acceleration_filters:
+        b, a = signal.butter(int(order), float(cutoff), analog=True)
+        num, den = np.polymul(num, b), np.polymul(den, a)
+    return discretize_transfer_function(num, den, period_s)
 
 
 def modes_at_P(phi_E: np.ndarray, flange_origin_P) -> np.ndarray:
@@ -91,3 +127,35 @@ def plates_compensation(plates, pose, twist, twist_dot) -> np.ndarray:
     com, inertia = R @ com_P, R @ inertia_P @ R.T
     accel = spatial_inertia(mass, com, inertia) @ np.asarray(twist_dot, dtype=float)
     return accel + np.array(velocity_wrench(mass, com, inertia, np.asarray(twist, dtype=float)[3:6]))
+
+
+def robot_rigid_body(robot, q, flange_origin_P) -> tuple[float, np.ndarray, np.ndarray]:
+    """Mass [kg], centre of mass (in {P}, m) and inertia about it (axes of {P}, kg m^2) of the
+    robot at joint angles ``q`` [rad]: :func:`..robot.model.mass_properties` in the flange
+    frame {F}, which sits at ``flange_origin_P`` with the axes of {P} (mounting file)."""
+    mass, com_F, inertia = mass_properties(robot, q)
+    return mass, com_F + np.asarray(flange_origin_P, dtype=float), inertia
+
+
+def spatial_inertia_P(body) -> np.ndarray:
+    """The 6 x 6 spatial inertia about the {P} origin, axes of {P}, of a body given as
+    (mass, centre of mass in {P}, inertia about it) (:func:`..rigid_body.spatial_inertia`)."""
+    mass, com_P, inertia_P = body
+    return spatial_inertia(mass, com_P, inertia_P)
+
+
+def augmented_modal_mass(phi_P: np.ndarray, body) -> np.ndarray:
+    """A = I + Phi_P^T M_P Phi_P (n x n), the modal mass of the modes about {P} carrying a
+    body given as (mass, centre of mass in {P}, inertia about it) (report eq (3.11)-(3.12);
+    module doc)."""
+    return augmented_mass(phi_P, spatial_inertia_P(body))
+
+
+def robot_compensation(body, pose, twist_dot) -> np.ndarray:
+    """The robot's inertial wrench under the estimated felt acceleration, ``M [a; w']``,
+    about the {P} origin in {I} axes, for the platform's (commanded) pose and twist
+    derivative in {I}; ``body`` as :func:`robot_rigid_body` gives it. Its velocity products
+    are left in the measured wrench (module doc)."""
+    mass, com_P, inertia_P = body
+    R = rotation_xyz(np.asarray(pose, dtype=float)[3:6])
+    return spatial_inertia(mass, R @ com_P, R @ inertia_P @ R.T) @ np.asarray(twist_dot, dtype=float)

@@ -62,6 +62,10 @@ class Controller(CoreAdapter):
         Var("compensate.plates", "boolean", "parameter",
             "Add the inertial wrench of the plates above the load cells, under the commanded motion, back to "
             "the dynamic wrench (beyond the report; the hardware does not)", start=False),
+        Var("compensate.robot", "boolean", "parameter",
+            "Add the robot's inertial wrench, under the commanded motion, back to the dynamic wrench and carry "
+            "the robot in the admittance's augmented modal mass I + Phi^T M_rb(q) Phi instead (report eq 3.12; "
+            "beyond the report; needs a modal data admittance.file, a robot and robot.q)", start=False),
         Var("admittance.form", "string", "parameter",
             "State space of the admittance model: auto, modal or physical", start="auto"),
         *vector("admittance.initial_velocity", 6, "real", "parameter",
@@ -191,7 +195,8 @@ class Controller(CoreAdapter):
             piston_area_m2=given("safety.piston_area"), rated_flow_m3_s=given("safety.rated_flow"),
             actuator_margin_m=self.scalar("safety.actuator_margin"), admittance_modes=self.integer("admittance.modes"),
             admittance_max_frequency_hz=self.scalar("admittance.max_frequency"),
-            compensate_plates=self.boolean("compensate.plates"))
+            compensate_plates=self.boolean("compensate.plates"),
+            compensate_robot=self.boolean("compensate.robot"))
 
     def inputs(self, t: float) -> core.ControllerInputs:
         n_joints = self.params.gravity.n_joints

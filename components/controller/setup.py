@@ -22,6 +22,7 @@ from ..actuators.servo import ServoParams, loop_gain_per_s
 from ..environment import GRAVITY_M_S2
 from ..robot.model import load_robot
 from ..sensor import core as sensor_core
+from ..srms.modal_data import FORMAT as MODAL_FORMAT
 from ..stewart.kinematics import inverse_kinematics
 from ..stewart.mounting import load_mounting
 from . import admittance, calibration, core, emulation, force, legs
@@ -64,7 +65,8 @@ def controller_params(*, geometry, period_s: float, mode: str = "trajectory",
                       piston_area_m2: float | None = None, rated_flow_m3_s: float | None = None,
                       actuator_margin_m: float = ACTUATOR_MARGIN_M, admittance_modes: int = 0,
                       admittance_max_frequency_hz: float = 0.0,
-                      compensate_plates: bool = False) -> core.ControllerParams:
+                      compensate_plates: bool = False,
+                      compensate_robot: bool = False) -> core.ControllerParams:
     """The controller's parameters from plain values and data-file paths.
 
     Parameters
@@ -92,6 +94,12 @@ def controller_params(*, geometry, period_s: float, mode: str = "trajectory",
         with the platform's response modelled from the leg loops of gain ``leg_kp``
         (the mean of the extending and retracting loop gains), filter 1 and the sensor's
         filter.
+    compensate_robot : bool
+        Add the robot's inertial wrench back to the dynamic wrench and carry the robot in the
+        admittance's augmented modal mass (:mod:`.emulation`, beyond the report), with the
+        same platform response as ``compensate_plates``. Needs admittance mode, a modal
+        data file as ``admittance_file`` and a ``robot``; refused otherwise (ValueError
+        naming the parameter).
     admittance_form : str
         "auto", "modal" or "physical" (:func:`.admittance.discretize`).
     admittance_initial_velocity : array_like, (6,)
@@ -137,7 +145,10 @@ def controller_params(*, geometry, period_s: float, mode: str = "trajectory",
             else calibration_bias)
     gravity_params = GravityParams(robot=load_robot(robot) if robot else None, mounting=mounting,
                                    gravity_I=[0.0, 0.0, -GRAVITY_M_S2 if gravity else 0.0])
-    if admittance_file and emulation.is_modal_data_file(admittance_file):
+    modal_data = bool(admittance_file) and emulation.is_modal_data_file(admittance_file)
+    if compensate_robot:
+        _check_compensate_robot(mode, admittance_file, modal_data, robot)
+    if modal_data:
         omega, zeta, Phi = emulation.emulated_modes(admittance_file, mounting.flange_origin_P, admittance_modes,
                                                     admittance_max_frequency_hz)
         model = admittance.modal_model(omega, zeta, Phi, source=str(admittance_file),
@@ -154,15 +165,40 @@ def controller_params(*, geometry, period_s: float, mode: str = "trajectory",
         admittance_form=admittance_form,
         force=force.force_params(mounting=mounting, bias_counts=bias, S_proc=s_proc),
         gravity=gravity_params, calibration_samples=calibration_samples, compensate_plates=compensate_plates,
-        plates_response=_platform_response(geometry, leg_kp, period_s, sensor_file) if compensate_plates else None)
+        compensate_robot=compensate_robot,
+        platform_response=(_platform_response(geometry, leg_kp, period_s, sensor_file, compensate_robot)
+                           if compensate_plates or compensate_robot else None))
 
 
-def _platform_response(geometry, leg_kp: float, period_s: float, sensor_file: str):
+def _check_compensate_robot(mode: str, admittance_file: str, modal_data: bool, robot: str) -> None:
+    """Refuse ``compensate.robot`` where there is nothing it could mean: one message naming it."""
+    why = []
+    if mode != "admittance":
+        why.append(f"admittance mode (mode is {mode!r})")
+    if not modal_data:
+        why.append("an admittance.file that is a modal data file of the emulated structure (format "
+                   f"'{MODAL_FORMAT}'), got " + (repr(admittance_file) if admittance_file
+                                                             else "the built-in table 4.1 model"))
+    if not robot:
+        why.append("a robot (the robot parameter is empty): its mass data are what it compensates")
+    if why:
+        raise ValueError("compensate.robot (the robot's inertia in the admittance's modal mass) needs "
+                         + "; ".join(why))
+
+
+def _platform_response(geometry, leg_kp: float, period_s: float, sensor_file: str,
+                       acceleration_filters: bool = False):
     """The model of how the platform and the sensor follow a commanded acceleration
-    (:func:`.emulation.platform_response`) from the default leg loops at ``leg_kp``."""
+    (:func:`.emulation.platform_response`) from the default leg loops at ``leg_kp``; with
+    ``acceleration_filters`` the loops' filters on the leg accelerations (filter 3), which
+    the robot's base acceleration and so the sensor see, are in it too. The plates' estimate
+    without the robot's compensation leaves them out (as committed with the plates'
+    compensation; its goldens hold that estimate)."""
     servo = ServoParams.from_geometry(geometry, kp=leg_kp)
     gain = 0.5 * (loop_gain_per_s(servo, "extend") + loop_gain_per_s(servo, "retract"))
     reference = next(f for f in servo.filters if f.location == "reference")
     sensor = sensor_core.load_sensor_params(sensor_file) if sensor_file else DEFAULT_SENSOR
+    base = [(f.order, f.cutoff_rad_s) for f in servo.filters if f.location == "acceleration"]
     return emulation.platform_response(period_s, gain, servo.valve_tau_s, reference.cutoff_rad_s,
-                                       sensor.filter_design.cutoff_rad_s / (2 * np.pi))
+                                       sensor.filter_design.cutoff_rad_s / (2 * np.pi),
+                                       base if acceleration_filters else ())

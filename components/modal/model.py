@@ -21,6 +21,14 @@ with modal stiffness k_i = omega_i^2 [1/s^2] and damping d_i = 2 zeta_i omega_i 
 (:func:`modal_state_space` takes k and d directly, so a zero-frequency mode with damping
 needs no zeta).
 
+With a modal mass A other than I (the augmented modal mass below, for a body the model
+carries), ``A eta'' + diag(d) eta' + diag(k) eta = Phi^T W`` has
+
+    A = [[0, I], [-A^-1 diag(k), -A^-1 diag(d)]],   B = [[0], [A^-1 Phi^T]],
+    Ca = Phi [-A^-1 diag(k), -A^-1 diag(d)],         Da = Phi A^-1 Phi^T
+
+(``modal_state_space(..., mass=A)``); Cx and Cv are unchanged.
+
 A body attached to the coordinates whose reaction is linear in their acceleration,
 W = W0 + J x'' (for a rigid body J = -M_r, its spatial inertia), couples the modes through
 the augmented modal mass (report eqs 3.11-3.12, A = I + Phi^T M_r Phi)::
@@ -162,7 +170,7 @@ class ModalStateSpace:
     Da: np.ndarray
 
 
-def modal_state_space(stiffness, damping, Phi) -> ModalStateSpace:
+def modal_state_space(stiffness, damping, Phi, mass=None) -> ModalStateSpace:
     """State space of modes with stiffness k and damping d (report C.5, C.7).
 
     Parameters
@@ -173,6 +181,10 @@ def modal_state_space(stiffness, damping, Phi) -> ModalStateSpace:
         d_i = 2 zeta_i omega_i, 1/s.
     Phi : array_like, (6, n)
         Mass-normalised mode shapes.
+    mass : array_like (n, n), optional
+        The modal mass, symmetric positive definite: the augmented modal mass
+        I + Phi^T M_r Phi of a body the modes carry (:func:`augmented_mass`, report eq
+        3.12; module docstring). None: I (the modes alone).
 
     Returns
     -------
@@ -182,9 +194,21 @@ def modal_state_space(stiffness, damping, Phi) -> ModalStateSpace:
     n = Phi.shape[1]
     A = np.zeros((2 * n, 2 * n))
     A[:n, n:] = np.eye(n)
+    B = np.zeros((2 * n, Phi.shape[0]))
+    if mass is not None:
+        cho = scipy.linalg.cho_factor(np.asarray(mass, dtype=float))
+        A[n:, :n] = -scipy.linalg.cho_solve(cho, np.diag(stiffness))
+        A[n:, n:] = -scipy.linalg.cho_solve(cho, np.diag(damping))
+        B[n:, :] = scipy.linalg.cho_solve(cho, Phi.T)      # A eta'' = Phi^T W (report eq 3.12)
+        Ca = Phi @ A[n:, :]
+        Da = Phi @ B[n:, :]
+        Cx = np.zeros((Phi.shape[0], 2 * n))
+        Cx[:, :n] = Phi
+        Cv = np.zeros((Phi.shape[0], 2 * n))
+        Cv[:, n:] = Phi
+        return ModalStateSpace(*(read_only(a) for a in (A, B, Cx, Cv, Ca, Da)))
     A[n:, :n] = -np.diag(stiffness)
     A[n:, n:] = -np.diag(damping)
-    B = np.zeros((2 * n, Phi.shape[0]))
     B[n:, :] = Phi.T                       # report C.5: (Phi^T W) row i drives mode i
     Cx = np.zeros((Phi.shape[0], 2 * n))
     Cx[:, :n] = Phi
