@@ -31,6 +31,10 @@ def read_toml(path, what: str = "data file") -> dict:
         return tomllib.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise DataFileError(path, ["file not found"], what) from None
+    except OSError as exc:          # a folder, no permission, ...
+        raise DataFileError(path, [f"cannot read the file: {exc.strerror or exc}"], what) from None
+    except UnicodeDecodeError as exc:
+        raise DataFileError(path, [f"not UTF-8 text ({exc.reason} at byte {exc.start})"], what) from None
     except tomllib.TOMLDecodeError as exc:
         raise DataFileError(path, [f"not valid TOML: {exc}"], what) from None
 

@@ -37,12 +37,12 @@ with platform 310/50/70/170/190/290 deg, all legs the same length at home.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from ..datafile import DataFileError, Reader, read_toml
 from ..units import INCH_M
 from . import kinematics
 
@@ -58,11 +58,9 @@ DEFAULT_GEOMETRY_FILE: Path = Path(__file__).with_name("geometry.toml")
 
 
 
-class GeometryError(ValueError):
-    """A geometry file is missing, unreadable or malformed.
-
-    The message names the file and every offending field.
-    """
+class GeometryError(DataFileError):
+    """A geometry file is missing, unreadable or malformed: a :class:`DataFileError`
+    whose message names the file and every offending field."""
 
 
 @dataclass(frozen=True)
@@ -222,81 +220,39 @@ _SECTIONS = {
 _OPTIONAL_SECTIONS = {"explicit", "design"}
 
 
-def _is_number(x) -> bool:
-    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
-
-
-class _Reader:
-    """Collects every problem in a file so they can be reported at once."""
-
-    def __init__(self, data: dict):
-        self.data = data
-        self.problems: list[str] = []
-
-    def problem(self, field: str, text: str) -> None:
-        self.problems.append(f"{field}: {text}")
+class _Reader(Reader):
+    """The project's data-file reader (:class:`components.datafile.Reader`) with the
+    geometry file's value kinds by name, addressed as ``section.key``."""
 
     def get(self, section: str, key: str, kind: str, required: bool = True):
         field = f"{section}.{key}"
         sec = self.data.get(section)
-        if not isinstance(sec, dict) or key not in sec:
-            if required:
-                self.problem(field, "missing")
-            return None
-        value = sec[key]
-        if kind in ("num", "pos"):
-            if not _is_number(value):
-                self.problem(field, f"must be a finite number, got {value!r}")
-                return None
-            if kind == "pos" and value <= 0:
-                self.problem(field, f"must be positive, got {value!r}")
-                return None
-            return float(value)
+        sec = sec if isinstance(sec, dict) else {}
+        if kind == "num":
+            return self.number(sec, key, field, required=required)
+        if kind == "pos":
+            return self.number(sec, key, field, required=required, positive=True)
         if kind == "int":
-            if not isinstance(value, int) or isinstance(value, bool) or value <= 0:
-                self.problem(field, f"must be a positive integer, got {value!r}")
-                return None
-            return int(value)
-        if kind == "vec3":
-            if (
-                not isinstance(value, list)
-                or len(value) != 3
-                or not all(_is_number(v) for v in value)
-            ):
-                self.problem(field, f"must be a list of 3 finite numbers, got {value!r}")
-                return None
-            return np.array(value, dtype=float)
-        if kind == "joints":
-            ok = (
-                isinstance(value, list)
-                and len(value) == 6
-                and all(
-                    isinstance(row, list) and len(row) == 3 and all(_is_number(v) for v in row)
-                    for row in value
-                )
-            )
-            if not ok:
-                self.problem(
-                    field, "must be 6 rows of [x, y, z] finite numbers (shape (6,3))"
-                )
-                return None
-            return np.array(value, dtype=float)
+            return self.integer(sec, key, field, required=required, minimum=1)
+        if kind in _SHAPES:
+            return self.array(sec, key, field, _SHAPES[kind], required=required)
         raise AssertionError(kind)  # pragma: no cover
 
     def check_unknown(self) -> None:
         for section, value in self.data.items():
             if section not in _SECTIONS:
-                self.problem(section, "unknown section")
-                continue
-            if not isinstance(value, dict):
+                self.problem(section, f"unknown section; expected one of {', '.join(sorted(_SECTIONS))}")
+            elif not isinstance(value, dict):
                 self.problem(section, "must be a table")
-                continue
-            for key in value:
-                if key not in _SECTIONS[section]:
-                    self.problem(f"{section}.{key}", "unknown field")
+            else:
+                self.unknown_keys(value, set(_SECTIONS[section]), section)
         for section in _SECTIONS:
             if section not in _OPTIONAL_SECTIONS and section not in self.data:
                 self.problem(section, "missing section")
+
+
+_SHAPES = {"vec3": (3,), "joints": (6, 3)}
+_WHAT = "Stewart geometry"
 
 
 def load_geometry(path=None) -> StewartGeometry:
@@ -320,14 +276,11 @@ def load_geometry(path=None) -> StewartGeometry:
     """
     path = Path(DEFAULT_GEOMETRY_FILE if path is None else path)
     try:
-        with open(path, "rb") as fh:
-            data = tomllib.load(fh)
-    except OSError as exc:
-        raise GeometryError(f"{path}: cannot read Stewart geometry file: {exc}") from exc
-    except tomllib.TOMLDecodeError as exc:
-        raise GeometryError(f"{path}: not valid TOML: {exc}") from exc
+        data = read_toml(path, _WHAT)
+    except DataFileError as exc:
+        raise GeometryError(path, exc.problems, _WHAT) from None
 
-    rd = _Reader(data)
+    rd = _Reader(data, path, _WHAT)
     rd.check_unknown()
 
     # Explicit coordinates override the design parameters item by item, so the
@@ -410,7 +363,7 @@ def load_geometry(path=None) -> StewartGeometry:
             )
 
     if rd.problems:
-        raise GeometryError(_format(path, rd.problems))
+        raise GeometryError(path, rd.problems, _WHAT)
 
     deg = math.pi / 180.0
     geom = StewartGeometry(
@@ -431,7 +384,7 @@ def load_geometry(path=None) -> StewartGeometry:
     )
     _check_home(geom, rd)
     if rd.problems:
-        raise GeometryError(_format(path, rd.problems))
+        raise GeometryError(path, rd.problems, _WHAT)
     return geom
 
 
@@ -462,9 +415,3 @@ def _check_home(geom: StewartGeometry, rd: _Reader) -> None:
             "limits.leg_diameter_m",
             f"adjacent legs collide at home (distance {dmin:.4f} m < {geom.leg_diameter_m} m)",
         )
-
-
-def _format(path: Path, problems: list[str]) -> str:
-    lines = [f"{path}: invalid Stewart geometry ({len(problems)} problem(s)):"]
-    lines += [f"  {path}: {p}" for p in problems]
-    return "\n".join(lines)

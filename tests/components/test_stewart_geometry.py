@@ -202,7 +202,7 @@ def test_wrong_shape_refused(tmp_path):
     _refused(_write(tmp_path, text), "design.pair_centres_deg", "3")
     rows = ", ".join(["[1.0, 0.0, 0.0]"] * 5)
     text = DEFAULT_TEXT + f"\n[explicit]\nbase_joints_m = [{rows}]\n"
-    _refused(_write(tmp_path, text, "g2.toml"), "explicit.base_joints_m", "(6,3)")
+    _refused(_write(tmp_path, text, "g2.toml"), "explicit.base_joints_m", "(6, 3)")
 
 
 def test_min_above_max_refused(tmp_path):
@@ -292,3 +292,16 @@ def test_explicit_without_design_needs_home(tmp_path):
         lines.append(f"[{section}]")
         lines += [f"{k} = {v!r}" for k, v in data[section].items()]
     _refused(_write(tmp_path, "\n".join(lines) + "\n"), "design.home_height_m")
+
+
+def test_an_unreadable_file_is_refused_as_a_data_file_error(tmp_path):
+    """The geometry file is read by the project's one data-file reader: a folder or bytes
+    that are not UTF-8 give the same one-message error as any other data file."""
+    from components.datafile import DataFileError
+    binary = tmp_path / "binary.toml"
+    binary.write_bytes(b"\xff\xfe[limits]\n")
+    for path, why in ((binary, "not UTF-8"), (tmp_path, "cannot read")):
+        with pytest.raises(DataFileError) as info:
+            load_geometry(path)
+        assert isinstance(info.value, GeometryError) and info.value.path == str(path)
+        assert why in str(info.value)
