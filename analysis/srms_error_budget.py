@@ -1,0 +1,449 @@
+"""The error budget of the VES emulating the SRMS (report 4.3): the VES-vs-direct difference
+split by cause, each cause switched off in turn, everything else as in the scenario.
+
+    python analysis/srms_error_budget.py [--cases unberth_puma560 unberth_doss] [--jobs 2]
+                                         [--no-plates-table] [--keep DIR]
+
+For each budget case (default: the PUMA 560 and the DOSS on the unberth configuration) the
+VES scenario ``scenarios/srms_<case>_ves.toml`` runs as committed (the baseline) and once per
+variant below; every run is compared with the direct simulation on the VES's modes by
+:func:`ves_cosim.srms_comparison.figures` (its RMS difference over the whole run, the largest
+over the coordinates as a fraction of the largest direct peak of the kind; its worst peak
+ratio and lowest correlation over the significant coordinates; the dominant frequency and
+the damping of the residual vibration). The share of a cause is
+
+    share = (baseline RMS difference - RMS difference with the cause off) / baseline,
+
+per kind (translation, rotation). The RMS differences of the causes do not add (they are
+signals that partly cancel), so the shares need not sum to 100 % and one may be negative
+(switching that cause off alone makes the VES worse).
+
+Variants (scenario data edited as data; every edit checks that what it changes is there, the
+master refuses a parameter name the FMU does not have, and the files are written to a fresh
+temporary folder, ``{ path = ... }`` values made absolute):
+
+1. ``filter``: a copy of components/sensor/sensor.toml with the 20 Hz filter at 1000 Hz, given
+   to the sensor and to the controller (its plates' compensation model reads the cut-off);
+   the noise density scaled by sqrt(20/1000) so the noise at the samples keeps its variance
+   (the filter's lag is switched off, not the noise let through; the noise is cause 5);
+2. ``delay``: the controller at the base step, 1/2900 s (its admittance model is
+   discretised at its step, its commands take effect one base tick later);
+3. ``actuators``: the robot's base driven by the controller's commanded pose, velocity and
+   acceleration (the actuators still run, for the leg counts the safety checks read);
+4. ``quantization``: Temposonics, D/A and leg-command quantization, the sensor's A/D
+   rounding and the controller's command rounding off;
+5. ``noise``: the sensor's ground noise off;
+6. ``modes``: not a VES run: the direct simulation on the VES's modes against the direct
+   simulation on every mode of the modal data file (components/srms/modes/<configuration>.toml);
+7. ``gravity``: gravity off in the robot and in the controller (the compensation's leak: it
+   rotates the static wrench with the commanded orientation, the sensor feels the actual);
+8. ``plates``: ``compensate.plates = false``: here the variant switches a cause *on*, so the
+   row reports what the compensation removes, (RMS without - baseline) / baseline;
+9. ``all``: 1-5 and 7 together (what remains: the legs' bandwidth-free, filter-free loop,
+   the ZOH at the base step, the plates' compensation model);
+10. ``robot``: not a cause but the fidelity gain, ``compensate.robot = true``: the controller
+   carries the robot's rigid-body inertia in the admittance's augmented modal mass instead
+   of feeding it back through the delayed, filtered measured wrench (its share is the part
+   of the baseline difference it removes).
+
+A second table gives, for all eight cases, the peak ratio, correlation and RMS difference
+with the plates compensated (the scenarios) and without. The VES runs go to ``--jobs``
+processes (default 2); the whole script takes about 6-8 minutes on a 2-CPU machine.
+"""
+from __future__ import annotations
+
+import argparse
+import copy
+import math
+import os
+import sys
+import tempfile
+import time
+import tomllib
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+from ves_cosim import srms_comparison as sc  # noqa: E402
+from ves_cosim.paths import SCENARIO_DIR  # noqa: E402
+
+BUDGET_CASES = ("unberth_puma560", "unberth_doss")
+SENSOR_FILE = ROOT / "components" / "sensor" / "sensor.toml"
+MOUNTING_FILE = ROOT / "components" / "stewart" / "mounting.toml"
+FILTER_OFF_HZ = 1000.0
+SENSOR_CUTOFF_HZ = 20.0
+
+#: variant -> (row label, what is switched off); ``plates`` switches the uncompensated plates on.
+VARIANTS = {
+    "baseline": "the scenario (all causes on)",
+    "filter": "1. sensor filter (20 Hz -> 1000 Hz, noise at the samples kept)",
+    "delay": "2. one-period software delay (controller at 1/2900 s)",
+    "actuators": "3. actuator dynamics (robot base driven by the commanded motion)",
+    "quantization": "4. quantization (legs, D/A, A/D, commands)",
+    "noise": "5. sensor noise",
+    "modes": "6. the modes left out (direct on the VES's modes vs direct on all modes)",
+    "gravity": "7. gravity-compensation leak (gravity off in robot and controller)",
+    "plates": "8. plates' inertia (compensate.plates = false; what the compensation removes)",
+    "all": "9. all of 1-5 and 7 off together",
+    "no_plates": "8'. no plates (plate masses 0 in robot and controller; what the compensation leaves)",
+    "actuators_no_plates": "3'. actuator dynamics, with no plates",
+    "all_no_plates": "9'. all of 1-5 and 7, with no plates",
+    "robot": "10. gain: the robot carried in the admittance's modal mass (compensate.robot = true)",
+}
+SINGLE = ("filter", "delay", "actuators", "quantization", "noise", "gravity")
+
+
+# -- scenario variants, edited as data ----------------------------------------------------
+
+def _instance(data: dict, name: str) -> dict:
+    if name not in data.get("instances", {}):
+        raise AssertionError(f"scenario has no instance {name!r}")
+    return data["instances"][name]
+
+
+def _set(data: dict, instance: str, key: str, value, old=...):
+    """Set a parameter; with ``old`` given, the parameter must be there with that value."""
+    params = _instance(data, instance).setdefault("parameters", {})
+    if old is not ... and params.get(key, ...) != old:
+        raise AssertionError(f"{instance}.{key}: expected {old!r}, found {params.get(key, '<absent>')!r}")
+    params[key] = value
+
+
+def _reconnect(data: dict, old_from: str, to: str, new_from: str) -> None:
+    hits = [c for c in data["connections"] if c.get("from") == old_from and c.get("to") == to]
+    if len(hits) != 1:
+        raise AssertionError(f"expected one connection {old_from} -> {to}, found {len(hits)}")
+    hits[0]["from"] = new_from
+
+
+def sensor_variant(folder: Path, cutoff_hz: float = FILTER_OFF_HZ) -> Path:
+    """A copy of sensor.toml with the filter at ``cutoff_hz`` and the noise density scaled
+    so the noise at the samples keeps its variance (for the exact discretisation it is the
+    continuous filter's stationary variance, density^2 x ENBW, and ENBW is proportional to
+    the cut-off at a fixed order)."""
+    text = SENSOR_FILE.read_text(encoding="utf-8")
+    density = tomllib.loads(text)["noise"]["density"]
+    scale = math.sqrt(SENSOR_CUTOFF_HZ / cutoff_hz)
+    edits = [(f"cutoff_hz = {SENSOR_CUTOFF_HZ}\n", f"cutoff_hz = {cutoff_hz!r}\n"),
+             ("density = [" + ", ".join(repr(d) for d in density) + "]",
+              "density = [" + ", ".join(repr(d * scale) for d in density) + "]")]
+    for old, new in edits:
+        if text.count(old) != 1:
+            raise AssertionError(f"{SENSOR_FILE} has {text.count(old)} occurrences of {old!r}, expected 1")
+        text = text.replace(old, new)
+    data = tomllib.loads(text)
+    assert data["filter"]["cutoff_hz"] == cutoff_hz
+    path = folder / f"sensor_filter_{int(cutoff_hz)}hz.toml"
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def mounting_variant(folder: Path) -> Path:
+    """A copy of the mounting file with both plates massless (same geometry)."""
+    text = MOUNTING_FILE.read_text(encoding="utf-8")
+    data = tomllib.loads(text)
+    for plate in ("top_plate", "adapter_plate"):
+        old = f"mass_kg = {data[plate]['mass_kg']!r}"
+        if text.count(old) != 1:
+            raise AssertionError(f"{MOUNTING_FILE} has {text.count(old)} occurrences of {old!r}, expected 1")
+        text = text.replace(old, "mass_kg = 0.0")
+    data = tomllib.loads(text)
+    assert data["top_plate"]["mass_kg"] == data["adapter_plate"]["mass_kg"] == 0.0
+    path = folder / "mounting_no_plates.toml"
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def apply(data: dict, variant: str, folder: Path) -> dict:
+    """The scenario data ``data`` with ``variant``'s cause switched off (a new dict)."""
+    d = copy.deepcopy(data)
+    if variant == "baseline":
+        return d
+    if variant == "filter":
+        path = str(sensor_variant(folder))
+        _set(d, "sensor", "sensor.file", path)
+        _set(d, "controller", "sensor.file", path)
+    elif variant == "delay":
+        if _instance(d, "controller").get("step") != "1/100":
+            raise AssertionError("controller step is not 1/100")
+        _instance(d, "controller")["step"] = "1/2900"
+    elif variant == "actuators":
+        for kind in ("pose", "velocity", "acceleration"):
+            _reconnect(d, f"actuators.platform.{kind}[1:6]", f"robot.base.{kind}[1:6]",
+                       f"controller.command.{kind}[1:6]")
+    elif variant == "quantization":
+        for key in ("quantize.transducer", "quantize.da", "quantize.command"):
+            _set(d, "actuators", key, False)
+        _set(d, "sensor", "quantize", False)
+        _set(d, "controller", "round_commands", False)
+    elif variant == "noise":
+        _set(d, "sensor", "noise.enabled", False)
+    elif variant == "gravity":
+        _set(d, "robot", "gravity", False)
+        _set(d, "controller", "gravity", False)
+    elif variant == "plates":
+        _set(d, "controller", "compensate.plates", False, old=True)
+    elif variant == "robot":
+        _set(d, "controller", "compensate.robot", True)
+    elif variant == "all":
+        for v in SINGLE:
+            d = apply(d, v, folder)
+    elif variant == "no_plates":
+        path = str(mounting_variant(folder))
+        _set(d, "controller", "compensate.plates", False, old=True)
+        _set(d, "controller", "mounting.file", path)
+        _set(d, "robot", "mounting.file", path)
+        _set(d, "robot", "top_plate.mass", 0.0)
+        _set(d, "robot", "adapter_plate.mass", 0.0)
+    elif variant.endswith("_no_plates"):
+        d = apply(apply(d, variant[:-len("_no_plates")], folder), "no_plates", folder)
+    else:
+        raise ValueError(f"unknown variant {variant!r}")
+    if d == data:
+        raise AssertionError(f"variant {variant!r} changed nothing")
+    return d
+
+
+def _absolute_paths(value, base: Path):
+    if isinstance(value, dict):
+        if set(value) == {"path"} and isinstance(value["path"], str):
+            p = Path(value["path"]).expanduser()
+            return {"path": str(p if p.is_absolute() else (base / p).resolve())}
+        return {k: _absolute_paths(v, base) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_absolute_paths(v, base) for v in value]
+    return value
+
+
+def scenario_data(case: str) -> dict:
+    path = SCENARIO_DIR / f"srms_{case}_ves.toml"
+    return _absolute_paths(tomllib.loads(path.read_text(encoding="utf-8")), path.parent)
+
+
+def write_variant(case: str, variant: str, folder: Path) -> Path:
+    """The variant's scenario file in ``folder`` (data written back as TOML)."""
+    from master.ssp.scenario_text import toml_text
+    data = apply(scenario_data(case), variant, folder)
+    data.pop("plots", None)         # simulate draws none; keep the variant files lean
+    text = (f"# srms_{case}_ves.toml, variant {variant!r}: {VARIANTS[variant]}\n"
+            f"# written by analysis/srms_error_budget.py\n\n" + toml_text(data))
+    assert tomllib.loads(text) == data      # the writer's round trip
+    path = folder / f"srms_{case}_ves__{variant}.toml"
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+# -- runs ---------------------------------------------------------------------------------
+
+def run_ves(path: str) -> dict:
+    """One VES run: commanded and actual platform poses, or why it stopped."""
+    import master
+    t0 = time.process_time()
+    try:
+        r = master.simulate(path)
+    except master.StopConditionMet as exc:
+        return {"error": str(exc), "seconds": time.process_time() - t0}
+    cmd = np.column_stack([r[f"controller.command.pose[{i}]"] for i in range(1, 7)])
+    act = np.column_stack([r[f"actuators.platform.pose[{i}]"] for i in range(1, 7)])
+    return {"time": np.asarray(r["time"]), "cmd": cmd, "act": act, "seconds": time.process_time() - t0}
+
+
+def run_direct(case: str, all_modes: bool) -> dict:
+    """The direct simulation (loop of cores, 1/2900 s) on the VES's modes or on all modes."""
+    from components.srms import direct, plant
+    from components.srms.modal_data import load_modal_data
+    t0 = time.process_time()
+    configuration, robot = sc._split(case)
+    data = load_modal_data(sc.MODES_DIR / f"{configuration}.toml")
+    n = len(data.omega_rad_s) if all_modes else sc.ves_modes(case)
+    data = data.truncated(n)
+    params = plant.PlantParams(data.omega_rad_s, data.damping_ratio, data.phi)
+    model, traj = sc.sweep(robot)
+    d = direct.simulate(params, model, traj, sc.T_END_S, 1 / 2900, sample_every=int(round(sc.SAMPLE_S * 2900)))
+    return {"time": d.time, "pose": d.pose - d.pose[0], "n": n, "seconds": time.process_time() - t0}
+
+
+def _call(job):
+    kind, args = job
+    return run_ves(*args) if kind == "ves" else run_direct(*args)
+
+
+def run_all(jobs: dict, workers: int) -> dict:
+    """``jobs``: key -> ("ves", (path,)) or ("direct", (case, all_modes)); results by key."""
+    keys = list(jobs)
+    if workers <= 1:
+        return {k: _call(jobs[k]) for k in keys}
+    import multiprocessing
+    # the slowest first (the controller at the base step), so the pool ends together
+    keys.sort(key=lambda k: (0 if k[1] in ("delay", "all", "all_no_plates") else 1 if jobs[k][0] == "ves" else 2))
+    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+        futures = {k: pool.submit(_call, jobs[k]) for k in keys}
+        return {k: f.result() for k, f in futures.items()}
+
+
+# -- figures ------------------------------------------------------------------------------
+
+@dataclass
+class Figures:
+    rms: tuple            #: (translation, rotation) RMS difference / largest direct peak of the kind
+    peak_ratio: tuple
+    correlation: tuple
+    frequency_hz: float   #: dominant frequency of the residual vibration (VES or the compared signal)
+    damping: float        #: its damping ratio
+    direct_damping: float
+    error: str = ""
+
+
+def compare(case: str, n_modes: int, ves: np.ndarray, direct: dict, time_: np.ndarray) -> Figures:
+    """``figures`` of the flange motion ``ves`` (k, 6) against the direct simulation."""
+    if len(ves) != len(direct["pose"]) or not np.allclose(time_, direct["time"], atol=1e-9):
+        raise AssertionError(f"{case}: VES and direct time grids differ")
+    d = direct["pose"]
+    c = sc.Case(case, n_modes, direct["time"], ves, ves, d, d[::10], d)
+    r = sc.figures(c)
+    return Figures(r.rms_difference, r.peak_ratio, r.correlation, r.frequency_hz["ves"], r.damping["ves"],
+                   r.damping["direct"])
+
+
+def ves_figures(case: str, result: dict, direct: dict) -> Figures:
+    if "error" in result:
+        return Figures((math.nan,) * 2, (math.nan,) * 2, (math.nan,) * 2, math.nan, math.nan, math.nan,
+                       result["error"])
+    return compare(case, direct["n"], sc.flange_motion(result["cmd"]), direct, result["time"])
+
+
+def share(baseline: Figures, other: Figures, sign: float = 1.0) -> tuple:
+    """(baseline - other) / baseline per kind (times ``sign``)."""
+    return tuple(sign * (b - o) / b for b, o in zip(baseline.rms, other.rms))
+
+
+def budget(case: str, results: dict) -> list[tuple[str, Figures, tuple]]:
+    """Rows (variant, figures, share) of one case from the run results."""
+    direct = results[(case, "direct")]
+    base = ves_figures(case, results[(case, "baseline")], direct)
+    rows = [("baseline", base, (math.nan, math.nan))]
+    for v in ("filter", "delay", "actuators", "actuators_no_plates", "quantization", "noise", "modes", "gravity",
+              "plates", "no_plates", "all", "all_no_plates", "robot"):
+        if (case, "direct_all" if v == "modes" else v) not in results:
+            continue
+        if v == "modes":
+            full = results[(case, "direct_all")]
+            f = compare(case, direct["n"], direct["pose"], full, direct["time"])
+            # the direct simulation on the VES's modes "is the VES" here: its difference from
+            # the full-mode one, as a fraction of the baseline difference
+            rows.append((v, f, tuple(x / b for x, b in zip(f.rms, base.rms))))
+            continue
+        f = ves_figures(case, results[(case, v)], direct)
+        rows.append((v, f, share(base, f, -1.0 if v == "plates" else 1.0)))
+    return rows
+
+
+def _pct(x: float) -> str:
+    return "—" if not np.isfinite(x) else f"{100 * x:.0f} %"
+
+
+def _num(x: float, fmt: str) -> str:
+    return "—" if not np.isfinite(x) else format(x, fmt)
+
+
+def budget_table(case: str, rows) -> str:
+    lines = [f"**{case}** (VES vs direct on the VES's modes; share = (baseline - cause off) / baseline)", "",
+             "| cause switched off | RMS diff t, r | share t, r | peak ratio t, r | correlation t, r | "
+             "f Hz | damping (direct) |",
+             "|---|---|---|---|---|---|---|"]
+    for v, f, s in rows:
+        label = VARIANTS[v]
+        if v == "modes":
+            cells = f"{_pct(s[0])}, {_pct(s[1])} of baseline"
+        elif v == "plates":
+            cells = f"+{_pct(s[0])}, +{_pct(s[1])} (removed)" if np.all(np.isfinite(s)) else "—"
+        elif v == "baseline":
+            cells = ""
+        else:
+            cells = f"{_pct(s[0])}, {_pct(s[1])}"
+        note = f" (stopped: {f.error})" if f.error else ""
+        lines.append(f"| {label}{note} | {_pct(f.rms[0])}, {_pct(f.rms[1])} | {cells} | "
+                     f"{_num(f.peak_ratio[0], '.2f')}, {_num(f.peak_ratio[1], '.2f')} | "
+                     f"{_num(f.correlation[0], '.3f')}, {_num(f.correlation[1], '.3f')} | "
+                     f"{_num(f.frequency_hz, '.2f')} | {_num(f.damping, '.3f')} ({_num(f.direct_damping, '.3f')}) |")
+    return "\n".join(lines)
+
+
+def plates_table(cases: list[str], results: dict) -> str:
+    lines = ["| case | modes | peak ratio t, r (compensated / not) | correlation t, r (compensated / not) | "
+             "RMS diff t, r (compensated / not) | damping VES (compensated / not; direct) |",
+             "|---|---|---|---|---|---|"]
+    for case in cases:
+        direct = results[(case, "direct")]
+        a = ves_figures(case, results[(case, "baseline")], direct)
+        b = ves_figures(case, results[(case, "plates")], direct)
+        lines.append(
+            f"| {case} | {direct['n']} | {_num(a.peak_ratio[0], '.2f')}, {_num(a.peak_ratio[1], '.2f')} / "
+            f"{_num(b.peak_ratio[0], '.2f')}, {_num(b.peak_ratio[1], '.2f')} | "
+            f"{_num(a.correlation[0], '.3f')}, {_num(a.correlation[1], '.3f')} / "
+            f"{_num(b.correlation[0], '.3f')}, {_num(b.correlation[1], '.3f')} | "
+            f"{_pct(a.rms[0])}, {_pct(a.rms[1])} / {_pct(b.rms[0])}, {_pct(b.rms[1])} | "
+            f"{_num(a.damping, '.3f')} / {_num(b.damping, '.3f')}; {_num(a.direct_damping, '.3f')} |")
+    return "\n".join(lines)
+
+
+def jobs_for(budget_cases, plate_cases, folder: Path, variants=None) -> dict:
+    """The runs the tables need: for a budget case its baseline, every variant of
+    ``variants`` (default: all) and the direct simulations; for a plates case the baseline,
+    ``plates`` and the direct simulation on the VES's modes."""
+    variants = list(VARIANTS) if variants is None else ["baseline", *variants]
+    jobs = {}
+    for case in dict.fromkeys([*budget_cases, *plate_cases]):
+        wanted = [v for v in variants if v != "modes"] if case in budget_cases else []
+        if case in plate_cases:
+            wanted += ["baseline", "plates"]
+        for v in dict.fromkeys(wanted):
+            jobs[(case, v)] = ("ves", (str(write_variant(case, v, folder)),))
+        jobs[(case, "direct")] = ("direct", (case, False))
+        if case in budget_cases and "modes" in variants:
+            jobs[(case, "direct_all")] = ("direct", (case, True))
+    return jobs
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python analysis/srms_error_budget.py", description=__doc__.splitlines()[0])
+    ap.add_argument("--cases", nargs="*", default=list(BUDGET_CASES), help="budget cases (default: %(default)s)")
+    ap.add_argument("--no-plates-table", action="store_true", help="skip the eight cases' plates table")
+    ap.add_argument("--jobs", type=int, default=2, help="worker processes (default: %(default)s)")
+    ap.add_argument("-v", "--verbose", action="store_true", help="print each run's CPU time")
+    ap.add_argument("--keep", type=Path, default=None, help="write the variant scenarios here (default: a temp folder)")
+    args = ap.parse_args(argv)
+    plate_cases = [] if args.no_plates_table else sc.cases()
+    folder = args.keep or Path(tempfile.mkdtemp(prefix="ves_srms_budget_"))
+    folder.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    jobs = jobs_for(args.cases, plate_cases, folder)
+    import master
+    master.load(jobs[(args.cases[0] if args.cases else plate_cases[0], "baseline")][1][0])  # builds FMUs once
+    results = run_all(jobs, args.jobs)
+    out = []
+    for case in args.cases:
+        out += [budget_table(case, budget(case, results)), ""]
+    if plate_cases:
+        out += ["**Plates' compensation**, all cases (VES vs direct on the VES's modes)", "",
+                plates_table(plate_cases, results), ""]
+    print("\n".join(out))
+    cpu = sum(r["seconds"] for r in results.values())
+    if args.verbose:
+        for k, r in results.items():
+            print(f"  {k[0]} {k[1]}: {r['seconds']:.1f} s CPU", file=sys.stderr)
+    print(f"{len(jobs)} runs, {cpu:.0f} s CPU, {time.perf_counter() - t0:.0f} s wall with {args.jobs} job(s); "
+          f"variant scenarios in {folder}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
