@@ -88,6 +88,12 @@ class _Files:
                        manifest(self.scenario, "running", "initialized; running", self.files + ["manifest.json"]))
         return [w.rows for w in self.writers]
 
+    def stuck(self, error: Exception) -> None:
+        """The run cannot end (a call stuck in native code): the manifest says so now."""
+        if self.opened:
+            write_manifest(self.out / "manifest.json",
+                           manifest(self.scenario, "failed", str(error), self.files + ["manifest.json"]))
+
     def close(self, outcome: RunOutcome) -> None:
         for w in self.writers:
             w.close(outcome.data)
@@ -114,20 +120,24 @@ class RunResult:
 
 
 def run(scenario: str | Path | Scenario, out_dir: str | Path | None = None,
-        progress: bool = False, plots: bool = True) -> RunResult:
+        progress: bool = False, plots: bool = True, exit_when_stuck: bool = False) -> RunResult:
     """Run a scenario and write the result files of its ``output.formats``, the manifest and
     the plots to ``out_dir`` (default ``results/<scenario>/``).
 
     Nothing is written before initialization has succeeded; then the manifest says
     "running" and the rows are streamed while the run goes; at the end the files are
     completed on every path (a failing FMU or a stop condition, which are then re-raised
-    with the results attached)."""
+    with the results attached). A call stuck in an in-process FMU's native code past the
+    watchdog (:mod:`master.watchdog`) gets the manifest written ("failed") from the
+    watchdog's thread; with ``exit_when_stuck`` (the command line) the process then ends
+    with exit code 3, otherwise this call stays blocked inside the FMU."""
     sc = scenario if isinstance(scenario, Scenario) else load(scenario)
     out = Path(out_dir) if out_dir is not None else default_out_dir(sc)
     if sc.output_folder is None or Path(os.path.realpath(sc.output_folder)) != Path(os.path.realpath(out)):
         sc.bind_output(out)     # the files FMUs write go beside this run's results
     files = _Files(sc, out, plots)
-    outcome = Execution(sc, progress=progress, sinks=files.open).run()
+    outcome = Execution(sc, progress=progress, sinks=files.open, on_stuck=files.stuck,
+                        exit_when_stuck=exit_when_stuck).run()
     if files.opened:
         files.close(outcome)
     result = RunResult(sc, outcome, out, files.files)

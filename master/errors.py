@@ -134,6 +134,24 @@ class SimulationError(PartialResults, VesError):
         super().__init__(f"{', '.join(parts)}: {message}")
 
 
+class WatchdogTimeout(SimulationError):
+    """A call into an FMU did not return within the watchdog's limit (``simulation.watchdog``).
+
+    ``function`` is the FMI call, ``limit`` the limit in s. ``abandoned`` tells how the
+    call was ended: False when the instance was hosted in a process of its own
+    (``isolate``) and that process was killed, so the run ended cleanly; True when it ran
+    in the master's process, where a call stuck in native code cannot be interrupted
+    (:mod:`master.watchdog`)."""
+
+    def __init__(self, instance: str, function: str, limit: float, time: float | None, abandoned: bool):
+        self.function = function
+        self.limit = limit
+        self.abandoned = abandoned
+        fate = ("the call was interrupted in the master's process" if abandoned
+                else "the process hosting the instance was killed")
+        super().__init__(instance, f"{function} did not return within {limit:g} s (watchdog); {fate}", time)
+
+
 class InitializationError(SimulationError):
     """An FMU refused its parameters or start values while being set up: nothing ran.
 

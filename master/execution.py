@@ -25,7 +25,10 @@ algorithm's operations). Values move between preallocated ctypes buffers with
 from __future__ import annotations
 
 import ctypes
+import logging
 import math
+import os
+import sys
 import tempfile
 import time as wallclock
 from dataclasses import dataclass, field
@@ -35,13 +38,14 @@ from typing import Callable
 import numpy as np
 
 from .algorithms import ALGORITHMS
-from .errors import InitializationError, SimulationError, StopConditionMet
+from .errors import InitializationError, SimulationError, StopConditionMet, WatchdogTimeout
 from .fmi import FmuInstance, Port, Variable
 from .interrupts import Interrupted, SignalFlag
 from .names import Ref
 from .observers import Progress, Recorder, StopConditions
 from .scenario import Scenario
 from .timebase import TimeGrid
+from .watchdog import Watch, WatchdogInterrupt
 from .writers import Columns, RowSpool
 
 #: Periods up to this many ticks are tabulated before the run; longer patterns (steps
@@ -262,16 +266,28 @@ class Execution:
         (threadpoolctl). FMUs that run Python in the host (pythonfmu) share the master's
         numpy; their small matrix products only lose to thread hand-offs, which on a
         loaded machine made such runs many times slower. None leaves the setting alone.
+    on_stuck : callable, optional
+        Called, from the watchdog's thread, with the :class:`.WatchdogTimeout` of a call
+        stuck in native code, after the rows recorded so far have gone to the sinks
+        (:mod:`.watchdog`, stage 2); the API writes the manifest there.
+    exit_when_stuck : bool
+        Then end the process with exit code 3 (the command line); otherwise the run's
+        thread stays blocked in the FMU.
     """
 
     def __init__(self, scenario: Scenario, progress: bool = False,
-                 sinks: Callable[[Columns], list[Callable]] | None = None, blas_threads: int | None = 1):
+                 sinks: Callable[[Columns], list[Callable]] | None = None, blas_threads: int | None = 1,
+                 on_stuck: Callable[[WatchdogTimeout], None] | None = None, exit_when_stuck: bool = False):
         self.scenario = scenario
         self.progress = progress
         self.sinks = sinks
         self.blas_threads = blas_threads
+        self.on_stuck = on_stuck
+        self.exit_when_stuck = exit_when_stuck
         self.slots: dict[str, _Slot] = {}
         self.grid = TimeGrid(scenario.start, scenario.base_step)
+        self._beat = [0]        #: the watchdog's heartbeat (:mod:`.watchdog`)
+        self._recorder: Recorder | None = None
 
     # -- setup -------------------------------------------------------------------------------
     def _needed(self) -> dict[str, list[str]]:
@@ -289,7 +305,12 @@ class Execution:
     def _build_slots(self) -> None:
         sc = self.scenario
         for name, spec in sc.instances.items():
-            self.slots[name] = _Slot(name, FmuInstance(spec.fmu, name), spec.decimation, self.grid)
+            if spec.isolate:
+                from .proxy import ProxyInstance
+                inst = ProxyInstance(spec.fmu, name, watchdog=sc.watchdog)
+            else:
+                inst = FmuInstance(spec.fmu, name)
+            self.slots[name] = _Slot(name, inst, spec.decimation, self.grid)
 
     def _bind(self) -> None:
         sc = self.scenario
@@ -306,18 +327,24 @@ class Execution:
     def _initialize(self) -> None:
         sc = self.scenario
         start, stop = float(sc.start), float(sc.stop)
+        beat = self._beat       # bumped before every call, so that the watchdog sees each
         for slot in self.slots.values():
+            beat[0] -= 1
             slot.fmu.instantiate()
         self._bind()
         for name, slot in self.slots.items():
             values = sc.values_to_set(name)
             if values:
                 variables = sc.instances[name].variables
+                beat[0] -= 1
                 slot.fmu.set([variables[n] for n in values], list(values.values()))
         for slot in self.slots.values():
+            beat[0] -= 1
             slot.fmu.enter_initialization(start, stop)
+        beat[0] -= 1
         self._propagate_initial_values()
         for slot in self.slots.values():
+            beat[0] -= 1
             slot.fmu.exit_initialization()
         for slot in self.slots.values():
             slot.read(-slot.decimation)   # the values at t_0
@@ -362,7 +389,7 @@ class Execution:
         return order
 
     # -- the schedule ----------------------------------------------------------------------
-    def _recorder(self, sinks: list[Callable]) -> Recorder:
+    def _make_recorder(self, sinks: list[Callable]) -> Recorder:
         sc = self.scenario
         by_buffer: dict[int, tuple] = {}
         for col, ref in enumerate(sc.record):
@@ -432,8 +459,62 @@ class Execution:
             return self._run()
 
     def _run(self) -> RunOutcome:
-        with SignalFlag() as flag:
-            return self._run_until(flag.hit)
+        sc = self.scenario
+        in_process = any(not spec.isolate for spec in sc.instances.values())
+        with SignalFlag() as flag, Watch(sc.watchdog if in_process else 0.0, self._locate_call,
+                                         self._stuck) as watch:
+            self._beat = watch.beat
+            outcome = self._run_until(flag.hit)
+            if watch.fired is not None and outcome.error is not None:
+                outcome.error = self._timeout(watch.fired)
+            return outcome
+
+    # -- the watchdog (:mod:`.watchdog`) -------------------------------------------------------
+    _FUNCTIONS = {"step": "DoStep", "do_step": "DoStep", "step3": "DoStep", "read": "Get*", "get": "Get*",
+                  "inputs_from_published": "Set*", "inputs_from_newest": "Set*", "put": "Set*", "set": "Set*",
+                  "write": "Set*", "instantiate": "Instantiate", "enter_initialization": "EnterInitializationMode",
+                  "exit_initialization": "ExitInitializationMode", "close": "Terminate/FreeInstance"}
+
+    def _locate_call(self, frame) -> tuple | None:
+        """(instance, FMI function, tick) of the call the run thread's stack ``frame`` is in:
+        the innermost frame of an FMU instance, port or slot names the function, a slot's
+        frame the tick."""
+        instance = function = tick = None
+        while frame is not None:
+            owner = frame.f_locals.get("self")
+            inst = owner if isinstance(owner, FmuInstance) else getattr(owner, "inst", None) \
+                if isinstance(owner, Port) else owner.fmu if isinstance(owner, _Slot) else None
+            if inst is not None:
+                instance = instance or inst.name
+                if function is None and frame.f_code.co_name in self._FUNCTIONS:
+                    prefix = "fmi2" if inst.fmu.fmi_version == "2.0" else "fmi3"
+                    function = prefix + self._FUNCTIONS[frame.f_code.co_name]
+                if isinstance(owner, _Slot):
+                    tick = frame.f_locals.get("k")
+                    break
+            frame = frame.f_back
+        return None if instance is None else (instance, function or "an FMU call", tick)
+
+    def _timeout(self, fired: tuple) -> WatchdogTimeout:
+        instance, function, tick = fired
+        t = self.grid.time(tick) if isinstance(tick, int) and tick >= 0 else float(self.scenario.start)
+        return WatchdogTimeout(instance, function, self.scenario.watchdog, t, abandoned=True)
+
+    def _stuck(self, fired: tuple) -> None:
+        """Stage 2: the call ignored the signal (native code). Runs in the monitor's thread,
+        while the run's thread is blocked inside the FMU (so not in the recorder)."""
+        error = self._timeout(fired)
+        error.args = (str(error).replace("the call was interrupted in the master's process",
+                                         "it is stuck in native code, which cannot be interrupted in the "
+                                         "master's process (isolate = true hosts it in a process of its own)"),)
+        if self._recorder is not None:
+            self._recorder.flush()
+        if self.on_stuck is not None:
+            self.on_stuck(error)
+        if self.exit_when_stuck:
+            print(f"ves-cosim: {error}", file=sys.stderr, flush=True)
+            os._exit(int(error.exit_code))
+        logging.getLogger("master.execution").critical("%s; the run's thread stays blocked", error)
 
     def _run_until(self, interrupt: list) -> RunOutcome:
         sc = self.scenario
@@ -458,16 +539,18 @@ class Execution:
             if interrupt[0]:
                 raise Interrupted(interrupt[0], self.grid.time(0))
             sinks = [spool.append] + (self.sinks(columns) if self.sinks is not None else [])
-            recorder = self._recorder(sinks)
+            recorder = self._recorder = self._make_recorder(sinks)
             phase = self._schedule(recorder, self._stop_conditions(recorder))
             n_ticks = sc.n_ticks
             if self.progress:
                 progress = Progress(n_ticks, float(sc.stop - sc.start))
             chunk = max(1, min(n_ticks, 2900))   # progress (and nothing else) between chunks
+            beat = self._beat
             try:
                 while k < n_ticks:
                     end = min(n_ticks, k + chunk)
                     for k in range(k, end):
+                        beat[0] = k
                         before, steps = phase(k)
                         for op in before:
                             op(k)
@@ -482,7 +565,7 @@ class Execution:
                     op(k)
             finally:
                 recorder.flush()
-        except (SimulationError, StopConditionMet, Interrupted) as exc:
+        except (SimulationError, StopConditionMet, Interrupted, WatchdogInterrupt) as exc:
             error = exc
         finally:
             if progress is not None:

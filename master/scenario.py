@@ -29,8 +29,12 @@ _log = logging.getLogger("master.scenario")
 _TOP_KEYS = {"simulation", "parameters", "instances", "connections", "record", "output", "plots"}
 _SHARED_KEYS = {"value", "bind", "description"}
 _SIM_KEYS = {"description", "start", "stop", "base_step", "algorithm", "order", "seed",
-             "stop_when", "stop_report"}
-_INSTANCE_KEYS = {"component", "fmu", "fmi", "step", "parameters", "start"}
+             "stop_when", "stop_report", "watchdog"}
+_INSTANCE_KEYS = {"component", "fmu", "fmi", "step", "parameters", "start", "isolate"}
+#: s a single FMU call may take by default (``simulation.watchdog``; 0: no limit): far above
+#: any sane step of the FMUs this project runs (a pythonfmu VES step takes well under 0.1 s)
+DEFAULT_WATCHDOG_S = 60.0
+MAX_WATCHDOG_S = 7 * 24 * 3600.0
 _RECORD_KEYS = {"interval", "variables", "summarize"}
 _OUTPUT_KEYS = {"formats", "directory"}
 _PLOT_KEYS = {"file", "title", "ylabel", "signals", "labels", "difference", "scale", "xlabel"}
@@ -44,6 +48,8 @@ class Instance:
     step: Fraction
     decimation: int = 1
     parameters: dict[str, object] = field(default_factory=dict)  #: scalar name -> value
+    #: host the instance in a process of its own (``isolate``; :mod:`.proxy`)
+    isolate: bool = False
     keys: dict[str, str] = field(default_factory=dict)  #: scalar name -> the scenario key that sets it
 
     @property
@@ -122,6 +128,8 @@ class Scenario:
     folder: Path | None = None
     #: further folders FMUs may write into (``Limits.write_folders``)
     write_folders: tuple[str, ...] = ()
+    #: s a single FMU call may take before the run ends as failed (``simulation.watchdog``; 0: none)
+    watchdog: float = DEFAULT_WATCHDOG_S
 
     @property
     def default_output_folder(self) -> Path:
@@ -228,6 +236,13 @@ def scenario_from_data(data: dict, path: Path, text: str, components: ComponentR
               f"parameters), got {seed!r}")
         seed = 0
 
+    watchdog = sim.get("watchdog", DEFAULT_WATCHDOG_S)
+    if (not isinstance(watchdog, (int, float)) or isinstance(watchdog, bool) or not math.isfinite(watchdog)
+            or not 0 <= watchdog <= MAX_WATCHDOG_S):
+        c.add("simulation.watchdog", f"must be a number of seconds in 0..{MAX_WATCHDOG_S:g} (0: no watchdog), "
+              f"got {watchdog!r}")
+        watchdog = DEFAULT_WATCHDOG_S
+
     instances = _instances(c, data, base_dir, components)
     c.broken_instances = _declared_instances(data) - set(instances)
     base_step = _base_step(c, sim, instances)
@@ -288,6 +303,7 @@ def scenario_from_data(data: dict, path: Path, text: str, components: ComponentR
         instances=instances, connections=connections, shared=shared, record_interval=record_interval,
         record=record, summarize=summarize, stop_conditions=stop_conditions, stop_report=stop_report,
         formats=formats, directory=directory, plots=plots, warnings=c.warnings, output_files=files,
+        watchdog=float(watchdog),
         output_folder=output_folder, folder=base_dir, write_folders=tuple(str(f) for f in limits.write_folders))
     for w in c.warnings:
         _log.warning("%s", w)
@@ -388,7 +404,11 @@ def _instances(c: _Collector, data: dict, base_dir: Path,
             continue
         if step is None:
             continue
-        inst = Instance(name=name, fmu=fmu, component=spec.get("component"), step=step)
+        isolate = spec.get("isolate", False)
+        if not isinstance(isolate, bool):
+            c.add(f"{where}.isolate", f"must be true or false, got {isolate!r}")
+            isolate = False
+        inst = Instance(name=name, fmu=fmu, component=spec.get("component"), step=step, isolate=isolate)
         _instance_values(c, spec, inst, where, base_dir)
         result[name] = inst
     return result

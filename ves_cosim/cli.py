@@ -43,7 +43,7 @@ def _cmd_run(args) -> int:
     out = Path(args.out) if args.out else api.default_out_dir(scenario)
     progress = not args.quiet and sys.stderr.isatty()
     try:
-        result = api.run(scenario, out, progress=progress, plots=not args.no_plots)
+        result = api.run(scenario, out, progress=progress, plots=not args.no_plots, exit_when_stuck=True)
     except (SimulationError, StopConditionMet, Interrupted) as exc:
         print(f"ves-cosim: {exc}", file=sys.stderr)
         if not isinstance(exc, InitializationError) and getattr(exc, "run_result", None) is not None:

@@ -5,7 +5,8 @@ the step ended, and outputs ``y = offset + gain * u_seen + slope * steps``. With
 ``fail_at_step`` or ``nan_at_step`` it fails on purpose (an exception, or a NaN output),
 so a master's error paths can be tested against a real FMU; ``inf_at_step``,
 ``discard_at_step`` (doStep returns fmi2Discard), ``hang_at_step`` (the step blocks for
-``hang_seconds``, or for ever), ``crash_at_step`` (a segmentation fault of the hosting
+``hang_seconds``, or for ever; with ``hang_masks_signals`` with every signal masked, as
+a call stuck in native code that no signal handler reaches), ``crash_at_step`` (a segmentation fault of the hosting
 process) and ``exit_at_step`` (the hosting process exits with code 42) cover the faults
 a master must survive or report. The fault parameters come after the other variables, so
 the value references of the original table stay as they were.
@@ -15,6 +16,7 @@ from __future__ import annotations
 import ctypes
 import math
 import os
+import signal
 import time
 
 from ..fmu_adapter import Var, VesAdapter
@@ -52,6 +54,8 @@ class Probe(VesAdapter):
             "Crash the hosting process with a segmentation fault in this step (1-based; 0: never)", None, 0),
         Var("exit_at_step", "integer", "parameter",
             f"End the hosting process with exit code {EXIT_CODE} in this step (1-based; 0: never)", None, 0),
+        Var("hang_masks_signals", "boolean", "parameter",
+            "hang_at_step blocks with every signal masked, as a call stuck in native code does", start=False),
     ]
 
     def initialize(self) -> None:
@@ -80,6 +84,8 @@ class Probe(VesAdapter):
             raise RuntimeError(f"probe failure requested at step {step}")
         if step == self.integer("hang_at_step"):
             seconds = self.scalar("hang_seconds")
+            if self.boolean("hang_masks_signals"):
+                signal.pthread_sigmask(signal.SIG_BLOCK, signal.valid_signals())
             if seconds > 0:
                 time.sleep(seconds)
             else:

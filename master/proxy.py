@@ -1,0 +1,314 @@
+"""An instance hosted in a process of its own (``isolate = true``), as libcosim's proxy FMUs do.
+
+A co-simulation FMU runs native code (or, for pythonfmu, a Python interpreter) inside
+the master's process: one that segfaults, calls ``exit`` or never returns takes the whole
+run with it. Hosted in a child process, the same failure is the child's: the master sees
+the pipe close (or stay silent past the watchdog's limit), ends the run with one
+``SimulationError`` naming the instance, the FMI call and the time, keeps every row
+recorded so far, and terminates and frees the other instances as on any failure.
+
+The child is a fresh interpreter (``python -m master.proxy``, so nothing of the master's
+state is forked into it, and the user's script is not imported again as multiprocessing's
+*spawn* would) talking over a socket pair; it loads the FMU with this package's own :class:`FmuInstance`
+and serves one request at a time. Per step there is one round trip: the inputs set since
+the last step travel with the step request, and the reply carries the values of every
+output port after the step, which the master's ``get`` then reads from the cache (an
+FMU's outputs cannot change between its steps). Anything else (initialization, a ``get``
+after a ``set``) is one round trip per call. ``python benchmarks/bench_isolation.py``
+prints the cost per step.
+
+The child ignores SIGINT and SIGTERM: the master handles interruption (:mod:`.interrupts`)
+and closes its instances, the hosted one included. FMU log messages are logged in the
+child under the same logger names, at the level the master's logger has.
+"""
+from __future__ import annotations
+
+import logging
+import os
+import signal
+import socket
+import subprocess
+import sys
+from multiprocessing.connection import Connection
+from pathlib import Path
+
+from .errors import SimulationError, WatchdogTimeout
+from .fmi import _C_TYPES, FmuFile, FmuInstance, Variable
+
+#: the folder the ``master`` package is imported from: the child imports the same one
+_PACKAGE_ROOT = str(Path(__file__).resolve().parents[1])
+#: s the child may take to start and load the FMU (an interpreter and numpy to import)
+START_TIMEOUT_S = 120.0
+#: s a closing child may take before it is killed
+CLOSE_TIMEOUT_S = 10.0
+
+
+# -- the child -----------------------------------------------------------------------------
+
+def _serve(conn, fmu_path: str, name: str, log_level: int) -> None:
+    """The child's loop: one request, one reply, until ``close`` (or the pipe ends)."""
+    for s in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(s, signal.SIG_IGN)
+    logging.basicConfig(level=log_level, format="%(levelname)s %(name)s: %(message)s")
+    fmu = FmuFile(Path(fmu_path))
+    inst = FmuInstance(fmu, name)
+    ports, outputs = [], []
+    step = None
+    conn.send(("ok", None))
+    while True:
+        try:
+            request = conn.recv()
+        except EOFError:        # the master is gone
+            inst.close()
+            return
+        op = request[0]
+        try:
+            reply = None
+            if op == "step":
+                _, t, h, pending = request
+                _put(ports, pending)
+                step(t, h)
+                reply = []
+                for p in outputs:
+                    p.get()
+                    reply.append(list(p.values))
+            elif op == "get":
+                _put(ports, request[2])
+                port = ports[request[1]]
+                port.get()
+                reply = list(port.values)
+            elif op == "port":
+                port = inst.port([fmu.variables[n] for n in request[1]])
+                ports.append(port)
+                if request[2]:
+                    outputs.append(port)
+                step = step or inst.stepper()
+                reply = len(ports) - 1
+            elif op == "set":
+                _put(ports, request[3])
+                inst.set([fmu.variables[n] for n in request[1]], request[2])
+            elif op == "instantiate":
+                inst.instantiate()
+            elif op == "enter":
+                inst.enter_initialization(request[1], request[2])
+            elif op == "exit":
+                inst.exit_initialization()
+            elif op == "close":
+                inst.close()
+                conn.send(("ok", None))
+                return
+            conn.send(("ok", reply))
+        except SimulationError as exc:
+            conn.send(("error", exc.detail, exc.time, exc.variable))
+
+
+def _put(ports: list, pending: list) -> None:
+    for index, values in pending:
+        port = ports[index]
+        if port.native:
+            port.values[:] = values
+        else:
+            port.values = list(values)
+        port.put()
+
+
+# -- the master's side ------------------------------------------------------------------------
+
+class ProxyInstance:
+    """An :class:`FmuInstance` look-alike whose FMU runs in a child process.
+
+    ``watchdog`` (s, 0: none) bounds every call: a call that has not returned by then ends
+    the child (SIGKILL) and raises :class:`WatchdogTimeout`. A child that ends by itself
+    (a crash, ``exit``) raises ``SimulationError`` naming the exit code or signal."""
+
+    def __init__(self, fmu: FmuFile, name: str, watchdog: float = 0.0):
+        self.fmu = fmu
+        self.name = name
+        self.watchdog = float(watchdog)
+        self.time: float | None = None
+        self._process = None
+        self._conn = None
+        self._ports: list[ProxyPort] = []
+        self._outputs: list[ProxyPort] = []
+        self._pending: dict[int, list] = {}
+        self._fresh = False     #: the output ports' cached values are the FMU's current ones
+
+    # -- the calls -------------------------------------------------------------------------
+    def _call(self, request: tuple, function: str, t: float | None, limit: float | None = None):
+        conn = self._conn
+        if conn is None:
+            raise SimulationError(self.name, f"{function}: its process has already ended", t)
+        try:
+            conn.send(request)
+        except (BrokenPipeError, OSError):
+            self._ended(function, t)
+        limit = self.watchdog if limit is None else limit
+        if limit > 0 and not conn.poll(limit):
+            self._kill()
+            raise WatchdogTimeout(self.name, function, limit, t, abandoned=False)
+        try:
+            reply = conn.recv()
+        except (EOFError, OSError):
+            self._ended(function, t)
+        if reply[0] == "error":
+            raise SimulationError(self.name, reply[1], reply[2], reply[3])
+        return reply[1]
+
+    def _ended(self, function: str, t: float | None):
+        """Raise the error of a child that ended by itself during ``function``."""
+        try:
+            code = self._process.wait(CLOSE_TIMEOUT_S)
+        except subprocess.TimeoutExpired:
+            self._process.kill()
+            code = self._process.wait()
+        self._conn.close()
+        self._conn = None
+        if code is not None and code < 0:
+            how = f"killed by {signal.Signals(-code).name}"
+        else:
+            how = f"exit code {code}"
+        raise SimulationError(self.name, f"{function} failed: the process hosting the instance ended ({how})", t)
+
+    def _kill(self, grace: float = 0.0) -> None:
+        """End the child: after ``grace`` s for it to exit by itself, by SIGKILL."""
+        if self._process is not None and self._process.poll() is None:
+            try:
+                self._process.wait(grace)
+            except subprocess.TimeoutExpired:
+                self._process.kill()
+                self._process.wait()
+        if self._conn is not None:
+            self._conn.close()
+            self._conn = None
+
+    # -- lifecycle -------------------------------------------------------------------------
+    def instantiate(self) -> None:
+        ours, theirs = socket.socketpair()
+        level = logging.getLogger(f"ves.fmu.{self.name}").getEffectiveLevel()
+        env = dict(os.environ)
+        env["PYTHONPATH"] = os.pathsep.join([_PACKAGE_ROOT, *filter(None, [env.get("PYTHONPATH")])])
+        with theirs:
+            self._process = subprocess.Popen(
+                [sys.executable, "-m", "master.proxy", str(theirs.fileno()), str(self.fmu.path), self.name,
+                 str(level)], pass_fds=(theirs.fileno(),), env=env, stdin=subprocess.DEVNULL)
+        self._conn = parent = Connection(ours.detach())
+        if not parent.poll(START_TIMEOUT_S):
+            self._kill()
+            raise SimulationError(self.name, f"its host process did not start within {START_TIMEOUT_S:g} s")
+        try:
+            parent.recv()
+        except EOFError:
+            self._ended("loading the FMU", None)
+        self._call(("instantiate",), _function(self, "instantiate"), None)
+
+    def enter_initialization(self, start: float, stop: float) -> None:
+        self._call(("enter", start, stop), _function(self, "enter"), start)
+        self.time = start
+
+    def exit_initialization(self) -> None:
+        self._call(("exit",), _function(self, "exit"), self.time)
+
+    def close(self) -> None:
+        """End the instance and its process on any path (killed if it does not end)."""
+        if self._conn is not None:
+            try:
+                self._call(("close",), _function(self, "close"), self.time, CLOSE_TIMEOUT_S)
+            except SimulationError as exc:
+                logging.getLogger(f"ves.fmu.{self.name}").warning("[%s] %s", self.name, exc)
+            else:
+                self._kill(CLOSE_TIMEOUT_S)     # it has freed the instance and is ending
+                return
+        self._kill()
+
+    # -- values ----------------------------------------------------------------------------
+    def port(self, variables: list[Variable]) -> "ProxyPort":
+        is_output = any(v.causality != "input" for v in variables)
+        index = self._call(("port", [v.name for v in variables], is_output), "binding variables", self.time)
+        port = ProxyPort(self, index, variables)
+        self._ports.append(port)
+        if is_output:
+            self._outputs.append(port)
+        return port
+
+    def set(self, variables: list[Variable], values: list) -> None:
+        self._call(("set", [v.name for v in variables], list(values), self._take_pending()),
+                   _function(self, "set"), self.time)
+        self._fresh = False
+
+    def stepper(self):
+        outputs, function = self._outputs, _function(self, "step")
+
+        def step(t: float, h: float) -> None:
+            values = self._call(("step", t, h, self._take_pending()), function, t)
+            for port, v in zip(outputs, values):
+                port.cache(v)
+            self._fresh = True
+            self.time = t + h
+        return step
+
+    def _take_pending(self) -> list:
+        pending, self._pending = list(self._pending.items()), {}
+        return pending
+
+
+def _function(inst, what: str) -> str:
+    prefix = "fmi2" if inst.fmu.fmi_version == "2.0" else "fmi3"
+    return {"instantiate": f"{prefix}Instantiate", "set": f"{prefix}Set*",
+            "enter": f"{prefix}EnterInitializationMode", "exit": f"{prefix}ExitInitializationMode",
+            "step": f"{prefix}DoStep", "close": f"{prefix}Terminate/{prefix}FreeInstance",
+            "get": f"{prefix}Get*"}[what]
+
+
+class ProxyPort:
+    """A :class:`.fmi.Port` look-alike: the same buffer types, filled from the child."""
+
+    def __init__(self, inst: ProxyInstance, index: int, variables: list[Variable]):
+        self.inst = inst
+        self.index = index
+        self.variables = list(variables)
+        self.n = len(self.variables)
+        self.kind = self.variables[0].kind
+        ctype_and_name = _C_TYPES[inst.fmu.fmi_version].get(self.variables[0].type)
+        self.native = ctype_and_name is not None
+        if self.native:
+            self.ctype = ctype_and_name[0]
+            self.values = (self.ctype * self.n)()
+        else:
+            self.ctype = None
+            self.values = [""] * self.n
+        self._cached: list | None = None
+
+    def cache(self, values: list) -> None:
+        self._cached = values
+
+    def put(self) -> None:
+        """Send on the next call (the step, as a rule): the child sets them first."""
+        self.inst._pending[self.index] = list(self.values)
+        self.inst._fresh = False
+
+    def get(self) -> None:
+        inst = self.inst
+        if inst._fresh and self._cached is not None and not inst._pending:
+            values = self._cached
+        else:
+            values = inst._call(("get", self.index, inst._take_pending()), _function(inst, "get"), inst.time)
+        if self.native:
+            self.values[:] = values
+        else:
+            self.values = list(values)
+
+    def read(self) -> list:
+        self.get()
+        return list(self.values) if not self.native else [float(v) for v in self.values]
+
+    def write(self, values) -> None:
+        if self.native:
+            conv = {"boolean": bool, "integer": int}.get(self.kind, float)
+            self.values[:] = [conv(v) for v in values]
+        else:
+            self.values = [str(v) for v in values]
+        self.put()
+
+
+if __name__ == "__main__":      # the child: python -m master.proxy FD FMU NAME LEVEL
+    _serve(Connection(int(sys.argv[1])), sys.argv[2], sys.argv[3], int(sys.argv[4]))

@@ -1,0 +1,101 @@
+"""The watchdog on the FMU calls of instances hosted in the master's process.
+
+``simulation.watchdog`` (s; default :data:`.scenario.DEFAULT_WATCHDOG_S`, 0: off) bounds
+how long one base tick (every FMU call it makes) or one initialization call may take. The
+execution bumps a heartbeat before each; a monitor thread watches it. An instance hosted
+out of process (``isolate``, :mod:`.proxy`) is watched by its proxy instead, exactly per
+call, and its process killed.
+
+An in-process call cannot be cut short from outside, so a stuck run is ended in two stages:
+
+1. The monitor finds which instance is in which call (from the run thread's stack: the
+   innermost frame of the execution's per-instance slot or of an FMU instance) and sends
+   the run thread a signal (SIGALRM). A call that runs Python (a pythonfmu FMU sleeping
+   or looping) is interrupted by it: the FMU reports the exception as fmi2Error or
+   fmi2Fatal, and the execution ends the run with :class:`.errors.WatchdogTimeout`
+   naming the instance, the FMI function and the time, its rows kept (a fatally failed
+   instance is abandoned, not freed, as FMI 2.0 requires).
+2. A call stuck in native code ignores the signal. After :data:`GRACE_S` more, the
+   monitor writes the rows recorded so far and hands the error to the run's ``on_stuck``
+   callback: the API writes the manifest ("failed", naming the instance and the time);
+   the command line then ends the process with exit code 3. Called through the API, the
+   run's thread stays blocked inside the FMU for good (Python cannot interrupt it): a
+   scenario that must survive such an FMU hosts it out of process (``isolate = true``).
+
+The signal is sent only when the run goes in the main thread (where Python runs signal
+handlers); otherwise stage 2 alone applies.
+"""
+from __future__ import annotations
+
+import signal
+import sys
+import threading
+import time as wallclock
+from typing import Callable
+
+#: s after the signal before a call is taken to be stuck in native code
+GRACE_S = 2.0
+WATCHDOG_SIGNAL = signal.SIGALRM
+
+
+class WatchdogInterrupt(BaseException):
+    """Raised in the run thread by the watchdog's signal (BaseException, so that no
+    ``except Exception`` in an FMU's own Python code swallows it)."""
+
+
+class Watch:
+    """Heartbeat, monitor thread and signal handler of one run (a context manager).
+
+    ``locate(frame)`` -> (instance, FMI function, tick) or None names the call a stack is
+    in; ``on_stuck(found)`` is stage 2 (module doc). ``beat`` is bumped by the run."""
+
+    def __init__(self, limit: float, locate: Callable, on_stuck: Callable[[tuple], None]):
+        self.limit = float(limit)
+        self.beat = [0]
+        self.fired: tuple | None = None     #: (instance, function, tick) once the limit passed
+        self._locate = locate
+        self._on_stuck = on_stuck
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._run_thread = threading.get_ident()
+        self._previous = None
+        self._signal = threading.current_thread() is threading.main_thread()
+
+    def __enter__(self) -> "Watch":
+        if self.limit <= 0:
+            return self
+        if self._signal:
+            self._previous = signal.signal(WATCHDOG_SIGNAL, self._handler)
+        self._thread = threading.Thread(target=self._monitor, name="ves-watchdog", daemon=True)
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join()
+        if self._previous is not None:
+            signal.signal(WATCHDOG_SIGNAL, self._previous)
+            self._previous = None
+
+    def _handler(self, signum, frame) -> None:
+        if self.fired is not None:
+            raise WatchdogInterrupt()
+
+    def _monitor(self) -> None:
+        period = min(0.25, self.limit / 4)
+        last, since = self.beat[0], wallclock.monotonic()
+        while not self._stop.wait(period):
+            beat = self.beat[0]
+            if beat != last:
+                last, since = beat, wallclock.monotonic()
+                continue
+            if wallclock.monotonic() - since < self.limit:
+                continue
+            frame = sys._current_frames().get(self._run_thread)
+            self.fired = self._locate(frame) or ("?", "an FMU call", None)
+            if self._signal:
+                signal.pthread_kill(self._run_thread, WATCHDOG_SIGNAL)
+            if not self._stop.wait(GRACE_S):
+                self._on_stuck(self.fired)
+            return
