@@ -64,6 +64,10 @@ class Algorithm:
     name: ClassVar[str] = ""
     #: whether ``simulation.order`` means something to this algorithm
     uses_order: ClassVar[bool] = False
+    #: whether an instance may read another's outputs before they are published (then a
+    #: non-finite output stops the run when it is read, otherwise when it is published,
+    #: so that every row before that boundary is recorded)
+    uses_newest: ClassVar[bool] = False
 
     def __init__(self, order: Sequence[str]):
         self.order = list(order)
@@ -94,6 +98,7 @@ class GaussSeidel(Algorithm):
 
     name = "gauss-seidel"
     uses_order = True
+    uses_newest = True
 
     def operations(self, due: Sequence[Slot]) -> list[Operation]:
         ops: list[Operation] = []

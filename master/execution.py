@@ -173,6 +173,10 @@ class _Slot:
         self._step: Callable[[float, float], None] | None = None
         self.seconds = 0.0
         self.steps = 0
+        #: a non-finite output found by ``read`` stops the run when it is published (the
+        #: algorithm reads only published values), not before the rows up to then are in
+        self.check_on_publish = False
+        self._nonfinite: tuple | None = None
 
     # -- setup -----------------------------------------------------------------------------
     def bind_outputs(self, variables: list[Variable]) -> None:
@@ -194,6 +198,8 @@ class _Slot:
 
     # -- the primitives ----------------------------------------------------------------------
     def publish(self, k: int) -> None:
+        if self._nonfinite is not None:
+            self._check_finite(*self._nonfinite)
         for out in self.outputs:
             out.publish()
 
@@ -229,10 +235,13 @@ class _Slot:
             # one sum is finite exactly when every value is (but for an overflow, which
             # the exact check below lets pass)
             if out.real and not math.isfinite(sum(out.port.values)):
-                self._check_finite(out, k)
+                if not self.check_on_publish:
+                    self._check_finite(out, k)
+                elif self._nonfinite is None:
+                    self._nonfinite = (out, k, tuple(out.port.values))
 
-    def _check_finite(self, out: _Outputs, k: int) -> None:
-        for v, x in zip(out.port.variables, out.port.values):
+    def _check_finite(self, out: _Outputs, k: int, values=None) -> None:
+        for v, x in zip(out.port.variables, out.port.values if values is None else values):
             if not math.isfinite(x):
                 raise SimulationError(self.name, f"output is {x} (not finite)",
                                       self.grid.time(k + self.decimation), variable=v.name)
@@ -311,6 +320,7 @@ class Execution:
             else:
                 inst = FmuInstance(spec.fmu, name)
             self.slots[name] = _Slot(name, inst, spec.decimation, self.grid)
+            self.slots[name].check_on_publish = not ALGORITHMS[sc.algorithm].uses_newest
 
     def _bind(self) -> None:
         sc = self.scenario
@@ -582,4 +592,4 @@ class Execution:
             import weakref
             weakref.finalize(data, spool_dir.cleanup)
         return RunOutcome(names=names, kinds=kinds, data=data, stats=stats, error=error,
-                          end_time=self.grid.time(k))
+                          end_time=self.grid.time(k) if error is None or not len(data) else float(data[-1, 0]))

@@ -91,11 +91,7 @@ def _probe_faults():
             # before it (source.y from 0.02 s, the sink's own at 0.025 s), so it belongs in
             # the results
             Fault(f"nan-slow-fmi{v}", "source", "nan_at_step = 3", fmi, 0.03, 0.025,
-                  ("variable 'y'", "output is nan"), marks=(pytest.mark.xfail(strict=True, reason=(
-                      "master/execution.py _Slot.read checks the outputs right after the slow "
-                      "instance's doStep at t = 0.02 s and raises for t = 0.03 s, before the fast "
-                      "instance's tick at 0.025 s is stepped and recorded: the last row is 0.02 s, "
-                      "two ticks before the failure time")),)),
+                  ("variable 'y'", "output is nan")),
         ]
     return out
 
