@@ -47,8 +47,8 @@ def _setup(mode: str):
     return core, params, state, adc
 
 
-def _run(mode: str, steps: int) -> float:
-    """Seconds per step of ``steps`` steps from t = 0 (after 10 untimed ones)."""
+def _runner(mode: str):
+    """A function running n steps of ``mode`` from t = 0 (set up, imports done)."""
     core, params, state0, adc = _setup(mode)
 
     def run(n):
@@ -58,6 +58,12 @@ def _run(mode: str, steps: int) -> float:
         if s.tripped:
             raise RuntimeError(f"{mode}: controller tripped ({s.details})")
 
+    return run
+
+
+def _run(mode: str, steps: int) -> float:
+    """Seconds per step of ``steps`` steps from t = 0 (after 10 untimed ones)."""
+    run = _runner(mode)
     run(10)
     t0 = time.perf_counter()
     run(steps)
@@ -79,9 +85,11 @@ def main() -> int:
     if args.profile:
         import cProfile
         import pstats
+        run = _runner(args.profile)
+        run(10)
         prof = cProfile.Profile()
-        prof.runcall(_run, args.profile, args.steps)
-        pstats.Stats(prof).sort_stats("cumtime").print_stats(30)
+        prof.runcall(run, args.steps)
+        pstats.Stats(prof).sort_stats("cumtime").print_stats(45)
         return 0
     times: dict[str, list[float]] = {m: [] for m in MODES}
     for _ in range(args.repeat):

@@ -98,12 +98,7 @@ import numpy as np
 
 from ..actuators.servo import ServoParams
 from ..units import INCH_M
-from ..stewart.kinematics import (
-    KinematicsError,
-    adjacent_leg_distances,
-    inverse_kinematics,
-    joint_angles,
-)
+from ..stewart.kinematics import KinematicsError, safety_quantities
 
 __all__ = [
     "SafetyCode",
@@ -321,16 +316,16 @@ def pose_quantities(geom, pose) -> PoseQuantities:
     PoseQuantities
     """
     pose = np.array(pose, dtype=float).reshape(6)
-    if not np.all(np.isfinite(pose)):
+    # ndarray.all() rather than np.all: the same test without the wrapper's cost (every step)
+    if not np.isfinite(pose).all():
         return PoseQuantities(pose, False, None, None, None, None, f"pose not finite: {pose.tolist()}")
     try:
         with np.errstate(all="ignore"):
-            lengths = inverse_kinematics(geom, pose)
-            uj, sj = joint_angles(geom, pose)
-            dist = adjacent_leg_distances(geom, pose)
+            # the inverse kinematics, joint angles and leg distances from one leg computation
+            lengths, uj, sj, dist = safety_quantities(geom, pose)
     except (KinematicsError, FloatingPointError, ArithmeticError) as exc:
         return PoseQuantities(pose, False, None, None, None, None, f"kinematics failed: {exc}")
-    if not all(np.all(np.isfinite(a)) for a in (lengths, uj, sj, dist)):
+    if not all(np.isfinite(a).all() for a in (lengths, uj, sj, dist)):
         return PoseQuantities(pose, False, None, None, None, None, "kinematics not finite")
     return PoseQuantities(pose, True, lengths, uj, sj, dist)
 
@@ -438,7 +433,7 @@ def check(
             + [geom.workspace_rotation_rad + limits.motion_tolerance_rad] * 3
         )
         bad = ~(np.abs(dev) <= lim)
-        if np.any(bad):
+        if bad.any():
             names = np.array(["x", "y", "z", "alpha", "beta", "gamma"])[bad]
             found[SafetyCode.MOTION_LIMITS] = (
                 f"pose coordinate(s) {', '.join(names)} beyond home +- "
@@ -451,14 +446,14 @@ def check(
         if SafetyCode.ACTUATOR_LIMITS in run:
             lo, hi = limits.actuator_range_m(geom)
             bad = ~((L >= lo) & (L <= hi))
-            if np.any(bad):
+            if bad.any():
                 found[SafetyCode.ACTUATOR_LIMITS] = (
                     f"leg(s) {_legs(bad)} commanded to {L[bad].tolist()} m, outside [{lo}, {hi}] m"
                 )
         if SafetyCode.JOINT_LIMITS in run:
             bu = _beyond(cmd.universal_rad, geom.universal_joint_max_rad)
             bs = _beyond(cmd.spherical_rad, geom.spherical_joint_max_rad)
-            if np.any(bu) or np.any(bs):
+            if bu.any() or bs.any():
                 found[SafetyCode.JOINT_LIMITS] = (
                     f"universal joint(s) [{_legs(bu)}] beyond "
                     f"{math.degrees(geom.universal_joint_max_rad):g} deg, spherical joint(s) "
@@ -467,7 +462,7 @@ def check(
         if SafetyCode.COLLIDE in run:
             d = cmd.adjacent_distances_m
             bad = ~(d >= geom.leg_diameter_m)
-            if np.any(bad):
+            if bad.any():
                 pairs = ", ".join(f"{i + 1}-{(i + 1) % 6 + 1}" for i in np.flatnonzero(bad))
                 found[SafetyCode.COLLIDE] = (
                     f"adjacent legs {pairs} at {d[bad].tolist()} m, closer than the leg "
@@ -476,7 +471,7 @@ def check(
         if SafetyCode.VELOCITY in run and inputs.previous_leg_lengths_m is not None:
             step = L - np.asarray(inputs.previous_leg_lengths_m, dtype=float)
             bad = _beyond(step, limits.leg_speed_limit_m_s * period_s)
-            if np.any(bad):
+            if bad.any():
                 found[SafetyCode.VELOCITY] = (
                     f"leg(s) {_legs(bad)} commanded at {(step[bad] / period_s).tolist()} m/s, "
                     f"limit {limits.leg_speed_limit_m_s} m/s"
@@ -491,7 +486,7 @@ def check(
         err = np.asarray(inputs.active_command_lengths_m, dtype=float) - np.asarray(meas, dtype=float)
         lim = limits.position_error_limit_m
         bad = _beyond(err, lim)
-        if np.any(bad):
+        if bad.any():
             found[SafetyCode.POSITION_ERROR] = (
                 f"leg(s) {_legs(bad)} position error {err[bad].tolist()} m, limit {lim} m"
             )
@@ -504,7 +499,7 @@ def check(
         speed = (np.asarray(meas, dtype=float) - np.asarray(inputs.previous_measured_lengths_m, dtype=float)) / period_s
         flow = limits.piston_area_m2 * speed
         bad = _beyond(flow, limits.rated_flow_m3_s)
-        if np.any(bad):
+        if bad.any():
             found[SafetyCode.FLOW_LIMITS] = (
                 f"leg(s) {_legs(bad)} flow {flow[bad].tolist()} m^3/s, rated "
                 f"{limits.rated_flow_m3_s} m^3/s"

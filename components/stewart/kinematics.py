@@ -87,6 +87,7 @@ __all__ = [
     "joint_angles",
     "adjacent_leg_distances",
     "segment_distances",
+    "safety_quantities",
 ]
 
 
@@ -175,8 +176,7 @@ def inverse_kinematics(geom: PlatformGeometry, pose) -> np.ndarray:
     -------
     lengths : ndarray, (6,), m (joint centre to joint centre).
     """
-    l = _legs(geom, pose)[2]
-    return np.sqrt(np.sum(l * l, axis=1))
+    return _lengths_of(_legs(geom, pose)[2])
 
 
 def newton_raphson_jacobian(geom: PlatformGeometry, pose) -> np.ndarray:
@@ -656,14 +656,33 @@ def joint_angles(geom: PlatformGeometry, pose) -> tuple[np.ndarray, np.ndarray]:
         Angle between leg axis u_i and the platform normal R e_z.
     """
     R, _, l = _legs(geom, pose)
-    L = np.sqrt(np.sum(l * l, axis=1))
+    return _joint_angles_of(R, l, _lengths_of(l))
+
+
+def _lengths_of(l: np.ndarray) -> np.ndarray:
+    """|l_i| of legs l (6,3); the values of np.sqrt(np.sum(l * l, axis=1)) (a sum of
+    three is ((x + y) + z) there too) without np.sum's Python-level wrapper."""
+    lx, ly, lz = l[:, 0], l[:, 1], l[:, 2]
+    return np.sqrt(lx * lx + ly * ly + lz * lz)
+
+
+def _joint_angles_of(R: np.ndarray, l: np.ndarray, L: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`joint_angles` from a pose's R, legs l and their lengths L.
+
+    Works on the legs' component columns with the platform normal's components as
+    floats: a dozen ufunc calls on (6,) arrays instead of a cross product through
+    einsum and several np.sum wrappers (the controller runs it every step).
+    """
+    lx, ly, lz = l[:, 0], l[:, 1], l[:, 2]
+    nx, ny, nz = R[:, 2].tolist()
     # atan2(|u x n|, u . n) is accurate near 0 where arccos is not.
-    cu = l[:, 2] / L
-    su = np.hypot(l[:, 0], l[:, 1]) / L
-    n = R[:, 2]
-    cs = (l @ n) / L
-    ln = _cross(l, np.broadcast_to(n, (6, 3)))
-    ss = np.sqrt(np.sum(ln * ln, axis=1)) / L
+    cu = lz / L
+    su = np.hypot(lx, ly) / L
+    cs = (lx * nx + ly * ny + lz * nz) / L
+    cx = ly * nz - lz * ny          # l x n
+    cy = lz * nx - lx * nz
+    cz = lx * ny - ly * nx
+    ss = np.sqrt(cx * cx + cy * cy + cz * cz) / L
     return np.arctan2(su, cu), np.arctan2(ss, cs)
 
 
@@ -716,7 +735,72 @@ def adjacent_leg_distances(geom: PlatformGeometry, pose) -> np.ndarray:
     so entry 5 is legs 6 and 1); each leg is the segment from B_i to p + R P_i.
     """
     _, _, l = _legs(geom, pose)
-    start = geom.base_joints
-    end = start + l
-    nxt = np.roll(np.arange(6), -1)
-    return segment_distances(start, end, start[nxt], end[nxt])
+    return _adjacent_distances_of(geom.base_joints, l, _lengths_of(l))
+
+
+#: The neighbour of each leg in the Collide check: pairs (1,2), (2,3), ..., (6,1).
+_NEXT = np.roll(np.arange(6), -1)
+_NEXT.setflags(write=False)
+
+
+def _adjacent_distances_of(base: np.ndarray, l: np.ndarray, L: np.ndarray) -> np.ndarray:
+    """:func:`adjacent_leg_distances` from the base joints B (6,3), legs l and lengths L.
+
+    :func:`segment_distances` for segment i = B_i -> B_i + l_i against segment i+1,
+    written for these pairs: the direction of segment i is l_i, so its squared length
+    is L_i^2 (computed already), and every dot product is a sum over the three
+    component columns. Same formulas (Ericson) and branches as segment_distances, with
+    ufuncs in place of np.sum, np.clip and nested np.where (each a Python-level wrapper
+    costing more than the arithmetic on six numbers).
+    """
+    lx, ly, lz = l[:, 0], l[:, 1], l[:, 2]
+    nxt = _NEXT
+    mx, my, mz = lx[nxt], ly[nxt], lz[nxt]      # d2: the next leg
+    r = base - base[nxt]                        # p1 - p2
+    rx, ry, rz = r[:, 0], r[:, 1], r[:, 2]
+    a = L * L
+    e = a[nxt]
+    f = mx * rx + my * ry + mz * rz
+    c = lx * rx + ly * ry + lz * rz
+    b = lx * mx + ly * my + lz * mz
+    denom = a * e - b * b
+    # Parallel segments (denom ~ 0): any s works; take s = 0 and let t clamp.
+    parallel = denom <= 1e-14 * a * e
+    s = np.where(parallel, 0.0, _unit_clip((b * f - c * e) / np.where(parallel, 1.0, denom)))
+    t = (b * s + f) / e
+    # t outside [0, 1]: clamp it and recompute s for the clamped end (t = 0 or 1)
+    s = np.where(t < 0.0, _unit_clip(-c / a), s)
+    s = np.where(t > 1.0, _unit_clip((b - c) / a), s)
+    t = _unit_clip(t)
+    dx = (base[:, 0] + lx * s) - (base[nxt, 0] + mx * t)
+    dy = (base[:, 1] + ly * s) - (base[nxt, 1] + my * t)
+    dz = (base[:, 2] + lz * s) - (base[nxt, 2] + mz * t)
+    return np.sqrt(dx * dx + dy * dy + dz * dz)
+
+
+def _unit_clip(x: np.ndarray) -> np.ndarray:
+    """x clamped to [0, 1] (NaN stays NaN), as np.clip(x, 0.0, 1.0) without its wrapper."""
+    return np.minimum(np.maximum(x, 0.0), 1.0)
+
+
+def safety_quantities(geom: PlatformGeometry, pose) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Leg lengths, joint angles and adjacent-leg distances of one pose, its legs computed once.
+
+    The values of :func:`inverse_kinematics`, :func:`joint_angles` and
+    :func:`adjacent_leg_distances` (what the controller's safety checks look at,
+    every control period), at the cost of one leg computation instead of three.
+
+    Parameters
+    ----------
+    geom : PlatformGeometry
+    pose : array_like, (6,)
+
+    Returns
+    -------
+    lengths, universal, spherical, adjacent : ndarray, (6,)
+        m, rad, rad, m.
+    """
+    R, _, l = _legs(geom, pose)
+    L = _lengths_of(l)
+    uj, sj = _joint_angles_of(R, l, L)
+    return L, uj, sj, _adjacent_distances_of(geom.base_joints, l, L)
