@@ -399,8 +399,13 @@ def shift_wrench(W, r) -> np.ndarray:
         (F, M + r x F): the moment about B, same axes.
     """
     W = np.asarray(W, dtype=float)
-    F = W[:3]
-    return np.concatenate([F, W[3:] + np.cross(r, F)])
+    # r x F on floats: the values of np.cross (same products and differences) at a
+    # fraction of its cost on 3-vectors
+    fx, fy, fz = W[:3].tolist()
+    rx, ry, rz = float(r[0]), float(r[1]), float(r[2])
+    out = W.copy()
+    out[3:] += (ry * fz - rz * fy, rz * fx - rx * fz, rx * fy - ry * fx)
+    return out
 
 
 def rotate_wrench(R, W) -> np.ndarray:

@@ -166,7 +166,11 @@ def wrench_S_to_P(params: ForceParams, W_S) -> np.ndarray:
     -------
     W_P : ndarray, (6,)
     """
-    return frames.shift_wrench(frames.rotate_wrench(params.R_PS, W_S), params.sensor_origin_P)
+    # on plain floats (frames' tuple forms): the controller does this every step, and
+    # numpy's cost per call on 3-vectors is many times the arithmetic
+    W = np.asarray(W_S, dtype=float).tolist()
+    W = frames.rotate_wrench_tuple(params.R_PS.tolist(), W)
+    return np.array(frames.shift_wrench_tuple(W, params.sensor_origin_P.tolist()))
 
 
 def wrench_P_to_I(W_P, pose) -> np.ndarray:
@@ -182,7 +186,9 @@ def wrench_P_to_I(W_P, pose) -> np.ndarray:
     -------
     W_I : ndarray, (6,)
     """
-    return frames.rotate_wrench(frames.rotation_xyz(np.asarray(pose, dtype=float)[3:6]), W_P)
+    R = frames.rotation_xyz(np.asarray(pose, dtype=float)[3:6])
+    # on plain floats, as in wrench_S_to_P
+    return np.array(frames.rotate_wrench_tuple(R.tolist(), np.asarray(W_P, dtype=float).tolist()))
 
 
 def measure(params: ForceParams, counts, pose) -> np.ndarray:

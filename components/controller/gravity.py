@@ -90,7 +90,7 @@ class GravityParams:
     @property
     def enabled(self) -> bool:
         """False when gravity is off (the static wrench is then zero)."""
-        return bool(np.any(self.gravity_I != 0.0))
+        return any(self.gravity_I.tolist())   # on floats: asked every control step
 
     @property
     def n_joints(self) -> int:
@@ -119,10 +119,12 @@ def static_wrench(params: GravityParams, q, pose) -> np.ndarray:
         return np.zeros(6)
     R = frames.rotation_xyz(np.asarray(pose, dtype=float)[3:6])
     g_P = (R.T @ params.gravity_I).tolist()
-    W = np.zeros(6)                         # about the {P} origin, {P} axes
+    # the sums on plain floats (every control step; numpy's cost per call on 6-vectors
+    # is many times the arithmetic), in the order W = 0 + plates + robot
+    W = (0.0,) * 6                          # about the {P} origin, {P} axes
     if params.include_plates:
         for body in (params.mounting.top_plate, params.mounting.adapter_plate):
-            W += gravity_wrench(body.mass_kg, body.centre_P, g_P)
+            W = _add6(W, gravity_wrench(body.mass_kg, body.centre_P.tolist(), g_P))
     if params.robot is not None:
         n = params.n_joints
         qa = None if q is None else np.asarray(q, dtype=float).reshape(-1)
@@ -131,5 +133,9 @@ def static_wrench(params: GravityParams, q, pose) -> np.ndarray:
                              f"{None if qa is None else qa.tolist()}")
         mass, com, _ = mass_properties(params.robot, qa)
         # the flange frame is parallel to {P} at mounting.flange_origin_P
-        W += gravity_wrench(mass, (com + params.mounting.flange_origin_P).tolist(), g_P)
-    return frames.rotate_wrench(R, W)
+        W = _add6(W, gravity_wrench(mass, (com + params.mounting.flange_origin_P).tolist(), g_P))
+    return np.array(frames.rotate_wrench_tuple(R.tolist(), W))
+
+
+def _add6(a, b) -> tuple:
+    return tuple(x + y for x, y in zip(a, b))
