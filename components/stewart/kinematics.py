@@ -669,21 +669,24 @@ def _lengths_of(l: np.ndarray) -> np.ndarray:
 def _joint_angles_of(R: np.ndarray, l: np.ndarray, L: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """:func:`joint_angles` from a pose's R, legs l and their lengths L.
 
-    Works on the legs' component columns with the platform normal's components as
-    floats: a dozen ufunc calls on (6,) arrays instead of a cross product through
-    einsum and several np.sum wrappers (the controller runs it every step).
+    On plain floats, leg by leg: six legs' worth of arithmetic costs less in Python
+    than the dozens of numpy calls it takes on (6,) arrays (the controller runs this
+    every step). atan2(|u x n|, u . n) with u = l / L is taken as atan2(|l x n|, l . n):
+    the common factor 1/L cancels in atan2 (one rounding fewer). A leg of zero or
+    undefined length has no direction: its angles are NaN.
     """
-    lx, ly, lz = l[:, 0], l[:, 1], l[:, 2]
     nx, ny, nz = R[:, 2].tolist()
-    # atan2(|u x n|, u . n) is accurate near 0 where arccos is not.
-    cu = lz / L
-    su = np.hypot(lx, ly) / L
-    cs = (lx * nx + ly * ny + lz * nz) / L
-    cx = ly * nz - lz * ny          # l x n
-    cy = lz * nx - lx * nz
-    cz = lx * ny - ly * nx
-    ss = np.sqrt(cx * cx + cy * cy + cz * cz) / L
-    return np.arctan2(su, cu), np.arctan2(ss, cs)
+    uj, sj = [], []
+    for (lx, ly, lz), Li in zip(l.tolist(), L.tolist()):
+        if not Li > 0.0:
+            uj.append(math.nan)
+            sj.append(math.nan)
+            continue
+        # atan2(|u x n|, u . n) is accurate near 0 where arccos is not.
+        uj.append(math.atan2(math.hypot(lx, ly), lz))           # n = e_z of {I}
+        cx, cy, cz = ly * nz - lz * ny, lz * nx - lx * nz, lx * ny - ly * nx   # l x n
+        sj.append(math.atan2(math.sqrt(cx * cx + cy * cy + cz * cz), lx * nx + ly * ny + lz * nz))
+    return np.array(uj), np.array(sj)
 
 
 def segment_distances(p1, q1, p2, q2) -> np.ndarray:
@@ -735,52 +738,55 @@ def adjacent_leg_distances(geom: PlatformGeometry, pose) -> np.ndarray:
     so entry 5 is legs 6 and 1); each leg is the segment from B_i to p + R P_i.
     """
     _, _, l = _legs(geom, pose)
-    return _adjacent_distances_of(geom.base_joints, l, _lengths_of(l))
+    return _adjacent_distances_of(geom.base_joints, l)
 
 
-#: The neighbour of each leg in the Collide check: pairs (1,2), (2,3), ..., (6,1).
-_NEXT = np.roll(np.arange(6), -1)
-_NEXT.setflags(write=False)
+def _adjacent_distances_of(base: np.ndarray, l: np.ndarray) -> np.ndarray:
+    """:func:`adjacent_leg_distances` from the base joints B (6,3) and the legs l (6,3).
 
-
-def _adjacent_distances_of(base: np.ndarray, l: np.ndarray, L: np.ndarray) -> np.ndarray:
-    """:func:`adjacent_leg_distances` from the base joints B (6,3), legs l and lengths L.
-
-    :func:`segment_distances` for segment i = B_i -> B_i + l_i against segment i+1,
-    written for these pairs: the direction of segment i is l_i, so its squared length
-    is L_i^2 (computed already), and every dot product is a sum over the three
-    component columns. Same formulas (Ericson) and branches as segment_distances, with
-    ufuncs in place of np.sum, np.clip and nested np.where (each a Python-level wrapper
-    costing more than the arithmetic on six numbers).
+    :func:`segment_distances` for segment i = B_i -> B_i + l_i against segment i+1, on
+    plain floats pair by pair (:func:`_segment_distance`): for six pairs that costs less
+    than segment_distances' numpy calls on (6,) arrays (the controller runs it every step).
     """
-    lx, ly, lz = l[:, 0], l[:, 1], l[:, 2]
-    nxt = _NEXT
-    mx, my, mz = lx[nxt], ly[nxt], lz[nxt]      # d2: the next leg
-    r = base - base[nxt]                        # p1 - p2
-    rx, ry, rz = r[:, 0], r[:, 1], r[:, 2]
-    a = L * L
-    e = a[nxt]
-    f = mx * rx + my * ry + mz * rz
-    c = lx * rx + ly * ry + lz * rz
-    b = lx * mx + ly * my + lz * mz
+    B = base.tolist()
+    d = l.tolist()
+    return np.array([_segment_distance(B[i], d[i], B[(i + 1) % 6], d[(i + 1) % 6]) for i in range(6)])
+
+
+def _segment_distance(p1, d1, p2, d2) -> float:
+    """Minimum distance between segments p1 -> p1 + d1 and p2 -> p2 + d2 (3 floats each).
+
+    :func:`segment_distances`' formulas and branches (Ericson, sec. 5.1.9) for one pair;
+    both segments must have non-zero length (ZeroDivisionError otherwise).
+    """
+    p1x, p1y, p1z = p1
+    p2x, p2y, p2z = p2
+    ux, uy, uz = d1
+    vx, vy, vz = d2
+    rx, ry, rz = p1x - p2x, p1y - p2y, p1z - p2z
+    a = ux * ux + uy * uy + uz * uz
+    e = vx * vx + vy * vy + vz * vz
+    f = vx * rx + vy * ry + vz * rz
+    c = ux * rx + uy * ry + uz * rz
+    b = ux * vx + uy * vy + uz * vz
     denom = a * e - b * b
     # Parallel segments (denom ~ 0): any s works; take s = 0 and let t clamp.
-    parallel = denom <= 1e-14 * a * e
-    s = np.where(parallel, 0.0, _unit_clip((b * f - c * e) / np.where(parallel, 1.0, denom)))
+    s = 0.0 if denom <= 1e-14 * a * e else _unit_clip((b * f - c * e) / denom)
     t = (b * s + f) / e
-    # t outside [0, 1]: clamp it and recompute s for the clamped end (t = 0 or 1)
-    s = np.where(t < 0.0, _unit_clip(-c / a), s)
-    s = np.where(t > 1.0, _unit_clip((b - c) / a), s)
-    t = _unit_clip(t)
-    dx = (base[:, 0] + lx * s) - (base[nxt, 0] + mx * t)
-    dy = (base[:, 1] + ly * s) - (base[nxt, 1] + my * t)
-    dz = (base[:, 2] + lz * s) - (base[nxt, 2] + mz * t)
-    return np.sqrt(dx * dx + dy * dy + dz * dz)
+    # t outside [0, 1]: clamp it and take the s closest to that end
+    if t < 0.0:
+        s, t = _unit_clip(-c / a), 0.0
+    elif t > 1.0:
+        s, t = _unit_clip((b - c) / a), 1.0
+    dx = (p1x + ux * s) - (p2x + vx * t)
+    dy = (p1y + uy * s) - (p2y + vy * t)
+    dz = (p1z + uz * s) - (p2z + vz * t)
+    return math.sqrt(dx * dx + dy * dy + dz * dz)
 
 
-def _unit_clip(x: np.ndarray) -> np.ndarray:
-    """x clamped to [0, 1] (NaN stays NaN), as np.clip(x, 0.0, 1.0) without its wrapper."""
-    return np.minimum(np.maximum(x, 0.0), 1.0)
+def _unit_clip(x: float) -> float:
+    """x clamped to [0, 1]; NaN stays NaN (as np.clip)."""
+    return 0.0 if x < 0.0 else 1.0 if x > 1.0 else x
 
 
 def safety_quantities(geom: PlatformGeometry, pose) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -803,4 +809,4 @@ def safety_quantities(geom: PlatformGeometry, pose) -> tuple[np.ndarray, np.ndar
     R, _, l = _legs(geom, pose)
     L = _lengths_of(l)
     uj, sj = _joint_angles_of(R, l, L)
-    return L, uj, sj, _adjacent_distances_of(geom.base_joints, l, L)
+    return L, uj, sj, _adjacent_distances_of(geom.base_joints, l)
