@@ -300,6 +300,12 @@ class PoseQuantities:
     error: str = ""
 
 
+def _finite(*arrays) -> bool:
+    """Every entry finite: np.all(np.isfinite(a)) on floats, at a fraction of the cost for
+    a few (6,) arrays (every control step)."""
+    return all(math.isfinite(v) for a in arrays for v in a.tolist())
+
+
 def pose_quantities(geom, pose) -> PoseQuantities:
     """Inverse kinematics, joint angles and leg distances of a commanded pose.
 
@@ -316,8 +322,7 @@ def pose_quantities(geom, pose) -> PoseQuantities:
     PoseQuantities
     """
     pose = np.array(pose, dtype=float).reshape(6)
-    # ndarray.all() rather than np.all: the same test without the wrapper's cost (every step)
-    if not np.isfinite(pose).all():
+    if not _finite(pose):
         return PoseQuantities(pose, False, None, None, None, None, f"pose not finite: {pose.tolist()}")
     try:
         with np.errstate(all="ignore"):
@@ -325,7 +330,7 @@ def pose_quantities(geom, pose) -> PoseQuantities:
             lengths, uj, sj, dist = safety_quantities(geom, pose)
     except (KinematicsError, FloatingPointError, ArithmeticError) as exc:
         return PoseQuantities(pose, False, None, None, None, None, f"kinematics failed: {exc}")
-    if not all(np.isfinite(a).all() for a in (lengths, uj, sj, dist)):
+    if not _finite(lengths, uj, sj, dist):
         return PoseQuantities(pose, False, None, None, None, None, "kinematics not finite")
     return PoseQuantities(pose, True, lengths, uj, sj, dist)
 
@@ -388,6 +393,15 @@ def _beyond(values, limit: float) -> np.ndarray:
     return ~(np.abs(np.asarray(values, dtype=float)) <= limit)
 
 
+def _within(values, limit: float) -> bool:
+    """Every |value| <= limit (NaN fails): ``not _beyond(values, limit).any()`` on floats.
+
+    The checks run every control step and nearly always pass; they build the masks
+    (numpy) for the message only when this fails.
+    """
+    return all(abs(v) <= limit for v in np.asarray(values, dtype=float).tolist())
+
+
 def _legs(mask) -> str:
     return ", ".join(str(i + 1) for i in np.flatnonzero(mask))
 
@@ -428,12 +442,10 @@ def check(
 
     if SafetyCode.MOTION_LIMITS in run:
         dev = cmd.pose - geom.home_pose
-        lim = np.array(
-            [geom.workspace_translation_m + limits.motion_tolerance_m] * 3
-            + [geom.workspace_rotation_rad + limits.motion_tolerance_rad] * 3
-        )
-        bad = ~(np.abs(dev) <= lim)
-        if bad.any():
+        lim_m = geom.workspace_translation_m + limits.motion_tolerance_m
+        lim_rad = geom.workspace_rotation_rad + limits.motion_tolerance_rad
+        if not (_within(dev[:3], lim_m) and _within(dev[3:], lim_rad)):
+            bad = ~(np.abs(dev) <= np.array([lim_m] * 3 + [lim_rad] * 3))
             names = np.array(["x", "y", "z", "alpha", "beta", "gamma"])[bad]
             found[SafetyCode.MOTION_LIMITS] = (
                 f"pose coordinate(s) {', '.join(names)} beyond home +- "
@@ -445,15 +457,16 @@ def check(
         L = cmd.leg_lengths_m
         if SafetyCode.ACTUATOR_LIMITS in run:
             lo, hi = limits.actuator_range_m(geom)
-            bad = ~((L >= lo) & (L <= hi))
-            if bad.any():
+            if not all(lo <= x <= hi for x in L.tolist()):      # floats, as _within
+                bad = ~((L >= lo) & (L <= hi))
                 found[SafetyCode.ACTUATOR_LIMITS] = (
                     f"leg(s) {_legs(bad)} commanded to {L[bad].tolist()} m, outside [{lo}, {hi}] m"
                 )
         if SafetyCode.JOINT_LIMITS in run:
-            bu = _beyond(cmd.universal_rad, geom.universal_joint_max_rad)
-            bs = _beyond(cmd.spherical_rad, geom.spherical_joint_max_rad)
-            if bu.any() or bs.any():
+            if not (_within(cmd.universal_rad, geom.universal_joint_max_rad)
+                    and _within(cmd.spherical_rad, geom.spherical_joint_max_rad)):
+                bu = _beyond(cmd.universal_rad, geom.universal_joint_max_rad)
+                bs = _beyond(cmd.spherical_rad, geom.spherical_joint_max_rad)
                 found[SafetyCode.JOINT_LIMITS] = (
                     f"universal joint(s) [{_legs(bu)}] beyond "
                     f"{math.degrees(geom.universal_joint_max_rad):g} deg, spherical joint(s) "
@@ -461,8 +474,8 @@ def check(
                 )
         if SafetyCode.COLLIDE in run:
             d = cmd.adjacent_distances_m
-            bad = ~(d >= geom.leg_diameter_m)
-            if bad.any():
+            if not all(x >= geom.leg_diameter_m for x in d.tolist()):   # floats, as _within
+                bad = ~(d >= geom.leg_diameter_m)
                 pairs = ", ".join(f"{i + 1}-{(i + 1) % 6 + 1}" for i in np.flatnonzero(bad))
                 found[SafetyCode.COLLIDE] = (
                     f"adjacent legs {pairs} at {d[bad].tolist()} m, closer than the leg "
@@ -470,8 +483,8 @@ def check(
                 )
         if SafetyCode.VELOCITY in run and inputs.previous_leg_lengths_m is not None:
             step = L - np.asarray(inputs.previous_leg_lengths_m, dtype=float)
-            bad = _beyond(step, limits.leg_speed_limit_m_s * period_s)
-            if bad.any():
+            if not _within(step, limits.leg_speed_limit_m_s * period_s):
+                bad = _beyond(step, limits.leg_speed_limit_m_s * period_s)
                 found[SafetyCode.VELOCITY] = (
                     f"leg(s) {_legs(bad)} commanded at {(step[bad] / period_s).tolist()} m/s, "
                     f"limit {limits.leg_speed_limit_m_s} m/s"
@@ -485,8 +498,8 @@ def check(
     ):
         err = np.asarray(inputs.active_command_lengths_m, dtype=float) - np.asarray(meas, dtype=float)
         lim = limits.position_error_limit_m
-        bad = _beyond(err, lim)
-        if bad.any():
+        if not _within(err, lim):
+            bad = _beyond(err, lim)
             found[SafetyCode.POSITION_ERROR] = (
                 f"leg(s) {_legs(bad)} position error {err[bad].tolist()} m, limit {lim} m"
             )
@@ -498,8 +511,8 @@ def check(
     ):
         speed = (np.asarray(meas, dtype=float) - np.asarray(inputs.previous_measured_lengths_m, dtype=float)) / period_s
         flow = limits.piston_area_m2 * speed
-        bad = _beyond(flow, limits.rated_flow_m3_s)
-        if bad.any():
+        if not _within(flow, limits.rated_flow_m3_s):
+            bad = _beyond(flow, limits.rated_flow_m3_s)
             found[SafetyCode.FLOW_LIMITS] = (
                 f"leg(s) {_legs(bad)} flow {flow[bad].tolist()} m^3/s, rated "
                 f"{limits.rated_flow_m3_s} m^3/s"

@@ -176,7 +176,8 @@ def inverse_kinematics(geom: PlatformGeometry, pose) -> np.ndarray:
     -------
     lengths : ndarray, (6,), m (joint centre to joint centre).
     """
-    return _lengths_of(_legs(geom, pose)[2])
+    l = _legs(geom, pose)[2]
+    return np.sqrt(np.sum(l * l, axis=1))
 
 
 def newton_raphson_jacobian(geom: PlatformGeometry, pose) -> np.ndarray:
@@ -656,18 +657,13 @@ def joint_angles(geom: PlatformGeometry, pose) -> tuple[np.ndarray, np.ndarray]:
         Angle between leg axis u_i and the platform normal R e_z.
     """
     R, _, l = _legs(geom, pose)
-    return _joint_angles_of(R, l, _lengths_of(l))
+    legs = l.tolist()
+    uj, sj = _joint_angles_of(R, legs, _lengths_of(legs))
+    return np.array(uj), np.array(sj)
 
 
-def _lengths_of(l: np.ndarray) -> np.ndarray:
-    """|l_i| of legs l (6,3); the values of np.sqrt(np.sum(l * l, axis=1)) (a sum of
-    three is ((x + y) + z) there too) without np.sum's Python-level wrapper."""
-    lx, ly, lz = l[:, 0], l[:, 1], l[:, 2]
-    return np.sqrt(lx * lx + ly * ly + lz * lz)
-
-
-def _joint_angles_of(R: np.ndarray, l: np.ndarray, L: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`joint_angles` from a pose's R, legs l and their lengths L.
+def _joint_angles_of(R: np.ndarray, legs: list, L: list) -> tuple[list, list]:
+    """:func:`joint_angles` (as lists) from a pose's R, its legs l_i and lengths L_i (floats).
 
     On plain floats, leg by leg: six legs' worth of arithmetic costs less in Python
     than the dozens of numpy calls it takes on (6,) arrays (the controller runs this
@@ -677,7 +673,7 @@ def _joint_angles_of(R: np.ndarray, l: np.ndarray, L: np.ndarray) -> tuple[np.nd
     """
     nx, ny, nz = R[:, 2].tolist()
     uj, sj = [], []
-    for (lx, ly, lz), Li in zip(l.tolist(), L.tolist()):
+    for (lx, ly, lz), Li in zip(legs, L):
         if not Li > 0.0:
             uj.append(math.nan)
             sj.append(math.nan)
@@ -686,7 +682,13 @@ def _joint_angles_of(R: np.ndarray, l: np.ndarray, L: np.ndarray) -> tuple[np.nd
         uj.append(math.atan2(math.hypot(lx, ly), lz))           # n = e_z of {I}
         cx, cy, cz = ly * nz - lz * ny, lz * nx - lx * nz, lx * ny - ly * nx   # l x n
         sj.append(math.atan2(math.sqrt(cx * cx + cy * cy + cz * cz), lx * nx + ly * ny + lz * nz))
-    return np.array(uj), np.array(sj)
+    return uj, sj
+
+
+def _lengths_of(legs: list) -> list:
+    """|l_i| of legs given as 3 floats each: np.sqrt(np.sum(l * l, axis=1))'s values (a sum
+    of three is ((x + y) + z) there too, and both square roots are correctly rounded)."""
+    return [math.sqrt(x * x + y * y + z * z) for x, y, z in legs]
 
 
 def segment_distances(p1, q1, p2, q2) -> np.ndarray:
@@ -738,19 +740,17 @@ def adjacent_leg_distances(geom: PlatformGeometry, pose) -> np.ndarray:
     so entry 5 is legs 6 and 1); each leg is the segment from B_i to p + R P_i.
     """
     _, _, l = _legs(geom, pose)
-    return _adjacent_distances_of(geom.base_joints, l)
+    return np.array(_adjacent_distances_of(geom.base_joints.tolist(), l.tolist()))
 
 
-def _adjacent_distances_of(base: np.ndarray, l: np.ndarray) -> np.ndarray:
-    """:func:`adjacent_leg_distances` from the base joints B (6,3) and the legs l (6,3).
+def _adjacent_distances_of(B: list, d: list) -> list:
+    """:func:`adjacent_leg_distances` (as a list) from the base joints B_i and legs l_i (3 floats each).
 
     :func:`segment_distances` for segment i = B_i -> B_i + l_i against segment i+1, on
     plain floats pair by pair (:func:`_segment_distance`): for six pairs that costs less
     than segment_distances' numpy calls on (6,) arrays (the controller runs it every step).
     """
-    B = base.tolist()
-    d = l.tolist()
-    return np.array([_segment_distance(B[i], d[i], B[(i + 1) % 6], d[(i + 1) % 6]) for i in range(6)])
+    return [_segment_distance(B[i], d[i], B[(i + 1) % 6], d[(i + 1) % 6]) for i in range(6)]
 
 
 def _segment_distance(p1, d1, p2, d2) -> float:
@@ -807,6 +807,8 @@ def safety_quantities(geom: PlatformGeometry, pose) -> tuple[np.ndarray, np.ndar
         m, rad, rad, m.
     """
     R, _, l = _legs(geom, pose)
-    L = _lengths_of(l)
-    uj, sj = _joint_angles_of(R, l, L)
-    return L, uj, sj, _adjacent_distances_of(geom.base_joints, l)
+    legs = l.tolist()       # the rest on floats, see _joint_angles_of
+    L = _lengths_of(legs)
+    uj, sj = _joint_angles_of(R, legs, L)
+    dist = _adjacent_distances_of(geom.base_joints.tolist(), legs)
+    return np.array(L), np.array(uj), np.array(sj), np.array(dist)
