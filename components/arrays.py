@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["read_only"]
+__all__ = ["read_only", "shared_read_only"]
 
 
 def read_only(a) -> np.ndarray:
@@ -26,3 +26,26 @@ def read_only(a) -> np.ndarray:
     arr = np.array(a, dtype=float)
     arr.setflags(write=False)
     return arr
+
+
+def shared_read_only(a) -> np.ndarray:
+    """``a`` itself when it is already a read-only float array owning its memory, else
+    :func:`read_only` (a copy).
+
+    An array that owns its memory and is not writeable cannot be changed through any
+    other view, so handing it on is as safe as a copy; cores call this on every step for
+    arrays they made read-only themselves (a copy costs about a microsecond each).
+
+    Parameters
+    ----------
+    a : array_like
+        Any shape.
+
+    Returns
+    -------
+    ndarray
+        dtype float, ``flags.writeable`` False.
+    """
+    if isinstance(a, np.ndarray) and a.dtype == np.float64 and a.base is None and not a.flags.writeable:
+        return a
+    return read_only(a)

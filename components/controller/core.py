@@ -108,7 +108,7 @@ import numpy as np
 
 from .. import frames
 from ..actuators.servo import ServoParams
-from ..arrays import read_only
+from ..arrays import read_only, shared_read_only
 from ..stewart.geometry import StewartGeometry, load_geometry
 from . import admittance as adm
 from . import calibration as cal
@@ -339,6 +339,13 @@ class ControllerParams:
         return self.force is not None and self.mode != "calibration"
 
 
+def _flat(v) -> np.ndarray:
+    """v as a read-only float vector; no copy of one that already is (the leg commands a
+    loop feeds back as the next step's counts), one copy of anything else."""
+    a = np.asarray(v, dtype=float)
+    return shared_read_only(a if a.ndim == 1 else a.reshape(-1))
+
+
 @dataclass(frozen=True)
 class ControllerInputs:
     """Inputs sampled at t_n.
@@ -364,17 +371,17 @@ class ControllerInputs:
     q: np.ndarray | None = None
 
     def __post_init__(self):
-        c = np.array(self.leg_counts, dtype=float).reshape(-1)
+        c = _flat(self.leg_counts)
         if c.shape != (6,):
             raise ValueError(f"leg_counts must have 6 entries, got shape {c.shape}")
-        object.__setattr__(self, "leg_counts", read_only(c))
+        object.__setattr__(self, "leg_counts", c)
         if self.adc_counts is not None:
-            a = np.array(self.adc_counts, dtype=float).reshape(-1)
+            a = _flat(self.adc_counts)
             if a.shape != (6,):
                 raise ValueError(f"adc_counts must have 6 entries, got shape {a.shape}")
-            object.__setattr__(self, "adc_counts", read_only(a))
+            object.__setattr__(self, "adc_counts", a)
         if self.q is not None:
-            object.__setattr__(self, "q", read_only(np.array(self.q, dtype=float).reshape(-1)))
+            object.__setattr__(self, "q", _flat(self.q))
 
 
 @dataclass(frozen=True)
@@ -625,19 +632,21 @@ def outputs(state: ControllerState) -> ControllerOutputs:
     ControllerOutputs
     """
     result = None if state.calibration is None else state.calibration.result
+    # the state's arrays are read-only arrays of their own (read_only, _fresh): handed on
+    # without a copy (shared_read_only still copies anything else a caller put in)
     return ControllerOutputs(
-        leg_command=read_only(state.leg_command),
-        command_pose=read_only(state.command_pose),
-        command_twist=read_only(state.command_twist),
-        command_twist_dot=read_only(state.command_twist_dot),
+        leg_command=shared_read_only(state.leg_command),
+        command_pose=shared_read_only(state.command_pose),
+        command_twist=shared_read_only(state.command_twist),
+        command_twist_dot=shared_read_only(state.command_twist_dot),
         safety_ok=not state.tripped,
         safety_code=int(state.code),
-        wrench_measured_S=read_only(state.wrench_measured_S),
-        wrench_measured=read_only(state.wrench_measured),
-        wrench_gravity=read_only(state.wrench_gravity),
-        wrench_dynamic=read_only(state.wrench_dynamic),
-        calibration_mean=_ZERO6 if result is None else read_only(result.bias_counts),
-        calibration_std=_ZERO6 if result is None else read_only(result.std_counts),
+        wrench_measured_S=shared_read_only(state.wrench_measured_S),
+        wrench_measured=shared_read_only(state.wrench_measured),
+        wrench_gravity=shared_read_only(state.wrench_gravity),
+        wrench_dynamic=shared_read_only(state.wrench_dynamic),
+        calibration_mean=_ZERO6 if result is None else shared_read_only(result.bias_counts),
+        calibration_std=_ZERO6 if result is None else shared_read_only(result.std_counts),
         calibration_done=result is not None,
     )
 
@@ -646,9 +655,17 @@ def _needs_adc(params: ControllerParams) -> bool:
     return params.measures_wrench or params.mode == "calibration"
 
 
+def _fresh(a: np.ndarray) -> np.ndarray:
+    """``a`` made read-only in place, no copy: only for an array the step has just
+    computed and hands to the new state alone (read_only copies; a copy per array and
+    step is a measurable share of the step)."""
+    a.setflags(write=False)
+    return a
+
+
 def _sensor_wrench(params: ControllerParams, inputs: ControllerInputs) -> np.ndarray:
     """W_S = C_proc (adc - bias) from the A/D counts sampled at t_n (report C.1)."""
-    return read_only(fm.sensor_wrench(params.force, inputs.adc_counts))
+    return _fresh(fm.sensor_wrench(params.force, inputs.adc_counts))
 
 
 def _wrenches(params: ControllerParams, state: ControllerState, inputs: ControllerInputs,
@@ -668,8 +685,8 @@ def _wrenches(params: ControllerParams, state: ControllerState, inputs: Controll
         body = robot_rigid_body(params.gravity.robot, _joint_angles(params, inputs.q),
                                 params.gravity.mounting.flange_origin_P)
         dynamic = dynamic + robot_compensation(body, pose, felt)
-    return dict(wrench_measured=read_only(measured), wrench_gravity=read_only(static),
-                wrench_dynamic=read_only(dynamic))
+    return dict(wrench_measured=_fresh(measured), wrench_gravity=_fresh(static),
+                wrench_dynamic=_fresh(dynamic))
 
 
 def step(params: ControllerParams, state: ControllerState, inputs: ControllerInputs,
@@ -707,7 +724,7 @@ def step(params: ControllerParams, state: ControllerState, inputs: ControllerInp
     n1 = state.n + 1
     if _needs_adc(params) and inputs.adc_counts is None:
         raise ValueError(f"controller mode {params.mode!r} needs the A/D counts (adc_counts)")
-    measured = read_only(legs.lengths_from_counts(geom, inputs.leg_counts))
+    measured = _fresh(legs.lengths_from_counts(geom, inputs.leg_counts))
 
     common = dict(n=n1, previous_measured_lengths_m=measured)
     W_dyn = None
@@ -757,11 +774,11 @@ def step(params: ControllerParams, state: ControllerState, inputs: ControllerInp
     if res.ok:
         new = replace(
             state,
-            leg_command=read_only(legs.leg_commands(geom, q.leg_lengths_m, params.round_commands)),
-            command_lengths_m=read_only(q.leg_lengths_m),
-            command_pose=read_only(sample.pose),
-            command_twist=read_only(sample.twist),
-            command_twist_dot=read_only(sample.twist_dot),
+            leg_command=_fresh(legs.leg_commands(geom, q.leg_lengths_m, params.round_commands)),
+            command_lengths_m=shared_read_only(q.leg_lengths_m),
+            command_pose=shared_read_only(sample.pose),
+            command_twist=shared_read_only(sample.twist),
+            command_twist_dot=shared_read_only(sample.twist_dot),
             model=model,
             **common,
         )

@@ -164,7 +164,7 @@ def ramp_steps(params: TrajectoryParams, period_s: float) -> tuple[int, int]:
     """
     if not (math.isfinite(period_s) and period_s > 0.0):
         raise ValueError(f"period_s must be finite and > 0, got {period_s!r}")
-    if not np.any(params.ramp_displacement):
+    if not any(params.ramp_displacement.tolist()):   # on floats: asked every step
         return 0, 1
     n0 = _whole_steps("ramp_start_s", params.ramp_start_s, period_s)
     n_ramp = _whole_steps("ramp_duration_s", params.ramp_duration_s, period_s)
@@ -218,6 +218,8 @@ def evaluate(params: TrajectoryParams, initial_pose, n: int, period_s: float) ->
     accels = -A * w * w * s + 0.0  # + 0.0 turns -0.0 into 0.0 in the outputs
     twist = frames.twist_from_pose_rates(pose, rates)
     twist_dot = frames.twist_dot_from_pose_accels(pose, rates, accels)
+    for a in (pose, rates, accels, twist, twist_dot):   # the sample's own arrays, frozen as it is
+        a.setflags(write=False)
     return TrajectorySample(
         time_s=t,
         pose=pose,
