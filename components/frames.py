@@ -57,6 +57,7 @@ __all__ = [
     "rotation_y",
     "rotation_z",
     "rotation_xyz",
+    "rotation_xyz_rows",
     "angles_from_rotation",
     "skew",
     "euler_rate_matrix",
@@ -112,17 +113,21 @@ def rotation_xyz(angles) -> np.ndarray:
         ``Rz(gamma) @ Ry(beta) @ Rx(alpha)``; maps {P} components to {I}.
         Element (2,2) (1-based) is ``sg sb sa + cg ca``; the report prints a minus.
     """
+    return np.array(rotation_xyz_rows(angles))
+
+
+def rotation_xyz_rows(angles) -> list:
+    """:func:`rotation_xyz` as 3 rows of 3 floats (for the tuple forms of the wrench
+    operations, :func:`rotate_wrench_tuple`, without an array in between)."""
     a, b, g = float(angles[0]), float(angles[1]), float(angles[2])
     ca, sa = math.cos(a), math.sin(a)
     cb, sb = math.cos(b), math.sin(b)
     cg, sg = math.cos(g), math.sin(g)
-    return np.array(
-        [
-            [cg * cb, cg * sb * sa - sg * ca, cg * sb * ca + sg * sa],
-            [sg * cb, sg * sb * sa + cg * ca, sg * sb * ca - cg * sa],
-            [-sb, cb * sa, cb * ca],
-        ]
-    )
+    return [
+        [cg * cb, cg * sb * sa - sg * ca, cg * sb * ca + sg * sa],
+        [sg * cb, sg * sb * sa + cg * ca, sg * sb * ca - cg * sa],
+        [-sb, cb * sa, cb * ca],
+    ]
 
 
 def angles_from_rotation(R) -> np.ndarray:
@@ -316,11 +321,8 @@ def twist_from_pose_rates(pose, pose_rates) -> np.ndarray:
     -------
     twist : ndarray, (6,), m/s then rad/s.
     """
-    pose_rates = np.asarray(pose_rates, dtype=float)
-    out = np.empty(6)
-    out[:3] = pose_rates[:3]
-    out[3:] = omega_from_angle_rates(pose[3:6], pose_rates[3:6])
-    return out
+    x = np.asarray(pose_rates, dtype=float).tolist()
+    return np.array(x[:3] + _omega_floats(pose, x[3:6]))
 
 
 def twist_dot_from_pose_accels(pose, pose_rates, pose_accels) -> np.ndarray:
@@ -336,12 +338,35 @@ def twist_dot_from_pose_accels(pose, pose_rates, pose_accels) -> np.ndarray:
     -------
     twist_dot : ndarray, (6,), m/s^2 then rad/s^2.
     """
-    pose_rates = np.asarray(pose_rates, dtype=float)
-    pose_accels = np.asarray(pose_accels, dtype=float)
-    out = np.empty(6)
-    out[:3] = pose_accels[:3]
-    out[3:] = omega_dot_from_angle_accels(pose[3:6], pose_rates[3:6], pose_accels[3:6])
-    return out
+    ad, bd, gd = np.asarray(pose_rates, dtype=float)[3:6].tolist()
+    x = np.asarray(pose_accels, dtype=float).tolist()
+    add, bdd, gdd = x[3:6]
+    cb, sb, cg, sg = _e_trig(pose)
+    # omega_dot = E @ accels + Edot @ rates (euler_rate_matrix, euler_rate_matrix_dot)
+    # written out on floats, as _omega_floats
+    e_acc = _omega_floats(pose, x[3:6])
+    edot_rates = [(-sg * cb * gd - cg * sb * bd) * ad + (-cg * gd) * bd,
+                  (cg * cb * gd - sg * sb * bd) * ad + (-sg * gd) * bd,
+                  (-cb * bd) * ad]
+    return np.array(x[:3] + [u + v for u, v in zip(e_acc, edot_rates)])
+
+
+def _e_trig(pose) -> tuple[float, float, float, float]:
+    """cos beta, sin beta, cos gamma, sin gamma of a pose (x, y, z, alpha, beta, gamma)."""
+    b, g = float(pose[4]), float(pose[5])
+    return math.cos(b), math.sin(b), math.cos(g), math.sin(g)
+
+
+def _omega_floats(pose, rates) -> list:
+    """E @ rates (:func:`euler_rate_matrix` at the pose's angles) on floats.
+
+    The products and sums of the matrix product written out: the twist functions run
+    every control step, where numpy's cost per call on 3-vectors is many times the
+    arithmetic.
+    """
+    ad, bd, gd = rates
+    cb, sb, cg, sg = _e_trig(pose)
+    return [cg * cb * ad - sg * bd, sg * cb * ad + cg * bd, gd - sb * ad]
 
 
 def pose_rates_from_twist(pose, twist) -> np.ndarray:

@@ -186,9 +186,9 @@ def wrench_P_to_I(W_P, pose) -> np.ndarray:
     -------
     W_I : ndarray, (6,)
     """
-    R = frames.rotation_xyz(np.asarray(pose, dtype=float)[3:6])
+    R = frames.rotation_xyz_rows(np.asarray(pose, dtype=float)[3:6])
     # on plain floats, as in wrench_S_to_P
-    return np.array(frames.rotate_wrench_tuple(R.tolist(), np.asarray(W_P, dtype=float).tolist()))
+    return np.array(frames.rotate_wrench_tuple(R, np.asarray(W_P, dtype=float).tolist()))
 
 
 def measure(params: ForceParams, counts, pose) -> np.ndarray:

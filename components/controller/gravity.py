@@ -117,10 +117,11 @@ def static_wrench(params: GravityParams, q, pose) -> np.ndarray:
     """
     if not params.enabled:
         return np.zeros(6)
-    R = frames.rotation_xyz(np.asarray(pose, dtype=float)[3:6])
-    g_P = (R.T @ params.gravity_I).tolist()
-    # the sums on plain floats (every control step; numpy's cost per call on 6-vectors
-    # is many times the arithmetic), in the order W = 0 + plates + robot
+    # on plain floats (every control step; numpy's cost per call on 3- and 6-vectors
+    # is many times the arithmetic): g_P = R^T g, W = 0 + plates + robot, R W
+    R = frames.rotation_xyz_rows(np.asarray(pose, dtype=float)[3:6])
+    gx, gy, gz = params.gravity_I.tolist()
+    g_P = [R[0][j] * gx + R[1][j] * gy + R[2][j] * gz for j in range(3)]
     W = (0.0,) * 6                          # about the {P} origin, {P} axes
     if params.include_plates:
         for body in (params.mounting.top_plate, params.mounting.adapter_plate):
@@ -134,7 +135,7 @@ def static_wrench(params: GravityParams, q, pose) -> np.ndarray:
         mass, com, _ = mass_properties(params.robot, qa)
         # the flange frame is parallel to {P} at mounting.flange_origin_P
         W = _add6(W, gravity_wrench(mass, (com + params.mounting.flange_origin_P).tolist(), g_P))
-    return np.array(frames.rotate_wrench_tuple(R.tolist(), W))
+    return np.array(frames.rotate_wrench_tuple(R, W))
 
 
 def _add6(a, b) -> tuple:
