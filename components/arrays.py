@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["read_only", "shared_read_only"]
+__all__ = ["read_only", "shared_read_only", "freeze"]
 
 
 def read_only(a) -> np.ndarray:
@@ -49,3 +49,23 @@ def shared_read_only(a) -> np.ndarray:
     if isinstance(a, np.ndarray) and a.dtype == np.float64 and a.base is None and not a.flags.writeable:
         return a
     return read_only(a)
+
+
+def freeze(a: np.ndarray) -> np.ndarray:
+    """``a`` itself, made read-only in place (no copy).
+
+    Only for a float array the caller has just computed and hands on alone (nothing else
+    holds it writable); :func:`read_only` for anything else. Cores call this every step
+    where a copy per array would be a measurable share of the step.
+
+    Parameters
+    ----------
+    a : ndarray
+
+    Returns
+    -------
+    ndarray
+        ``a``, ``flags.writeable`` False.
+    """
+    a.setflags(write=False)
+    return a

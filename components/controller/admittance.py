@@ -78,7 +78,7 @@ from typing import NamedTuple
 import numpy as np
 import scipy.linalg
 
-from ..arrays import read_only
+from ..arrays import freeze, read_only
 from ..datafile import Reader, read_toml
 from ..modal.discrete import zoh
 from ..modal.model import (MODAL_TOL, ModalModel, from_physical, modal_problems, modal_state_space,
@@ -636,8 +636,9 @@ def outputs(params: AdmittanceParams, state: AdmittanceState, W) -> AdmittanceOu
     """
     s = state.s
     W = np.asarray(W, dtype=float)
-    return AdmittanceOutputs(x=read_only(params.Cx @ s), xd=read_only(params.Cv @ s),
-                             xdd=read_only(params.Ca @ s + params.Da @ W))
+    # the products are new arrays of these outputs alone: frozen in place, not copied
+    return AdmittanceOutputs(x=freeze(params.Cx @ s), xd=freeze(params.Cv @ s),
+                             xdd=freeze(params.Ca @ s + params.Da @ W))
 
 
 def step(params: AdmittanceParams, state: AdmittanceState, inputs: AdmittanceInputs,
@@ -672,7 +673,7 @@ def step(params: AdmittanceParams, state: AdmittanceState, inputs: AdmittanceInp
     W = np.asarray(inputs.wrench, dtype=float).reshape(-1)
     if W.shape != (6,):
         raise ValueError(f"admittance wrench must have 6 entries, got shape {W.shape}")
-    new = AdmittanceState(read_only(params.phi @ state.s + params.Gamma @ W))
+    new = AdmittanceState(freeze(params.phi @ state.s + params.Gamma @ W))
     return new, outputs(params, new, W)
 
 

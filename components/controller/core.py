@@ -108,7 +108,7 @@ import numpy as np
 
 from .. import frames
 from ..actuators.servo import ServoParams
-from ..arrays import read_only, shared_read_only
+from ..arrays import freeze, read_only, shared_read_only
 from ..stewart.geometry import StewartGeometry, load_geometry
 from . import admittance as adm
 from . import calibration as cal
@@ -532,9 +532,9 @@ def _held(pose) -> TrajectorySample:
 def _admittance_sample(params: ControllerParams, out: adm.AdmittanceOutputs) -> TrajectorySample:
     pose = np.asarray(params.geometry.home_pose, dtype=float) + out.x
     return TrajectorySample(
-        time_s=0.0, pose=read_only(pose), pose_rates=out.xd, pose_accels=out.xdd,
-        twist=read_only(frames.twist_from_pose_rates(pose, out.xd)),
-        twist_dot=read_only(frames.twist_dot_from_pose_accels(pose, out.xd, out.xdd)))
+        time_s=0.0, pose=freeze(pose), pose_rates=out.xd, pose_accels=out.xdd,
+        twist=freeze(frames.twist_from_pose_rates(pose, out.xd)),
+        twist_dot=freeze(frames.twist_dot_from_pose_accels(pose, out.xd, out.xdd)))
 
 
 def initial_state(params: ControllerParams,
@@ -632,7 +632,7 @@ def outputs(state: ControllerState) -> ControllerOutputs:
     ControllerOutputs
     """
     result = None if state.calibration is None else state.calibration.result
-    # the state's arrays are read-only arrays of their own (read_only, _fresh): handed on
+    # the state's arrays are read-only arrays of their own (read_only, freeze): handed on
     # without a copy (shared_read_only still copies anything else a caller put in)
     return ControllerOutputs(
         leg_command=shared_read_only(state.leg_command),
@@ -655,17 +655,9 @@ def _needs_adc(params: ControllerParams) -> bool:
     return params.measures_wrench or params.mode == "calibration"
 
 
-def _fresh(a: np.ndarray) -> np.ndarray:
-    """``a`` made read-only in place, no copy: only for an array the step has just
-    computed and hands to the new state alone (read_only copies; a copy per array and
-    step is a measurable share of the step)."""
-    a.setflags(write=False)
-    return a
-
-
 def _sensor_wrench(params: ControllerParams, inputs: ControllerInputs) -> np.ndarray:
     """W_S = C_proc (adc - bias) from the A/D counts sampled at t_n (report C.1)."""
-    return _fresh(fm.sensor_wrench(params.force, inputs.adc_counts))
+    return freeze(fm.sensor_wrench(params.force, inputs.adc_counts))
 
 
 def _wrenches(params: ControllerParams, state: ControllerState, inputs: ControllerInputs,
@@ -685,8 +677,8 @@ def _wrenches(params: ControllerParams, state: ControllerState, inputs: Controll
         body = robot_rigid_body(params.gravity.robot, _joint_angles(params, inputs.q),
                                 params.gravity.mounting.flange_origin_P)
         dynamic = dynamic + robot_compensation(body, pose, felt)
-    return dict(wrench_measured=_fresh(measured), wrench_gravity=_fresh(static),
-                wrench_dynamic=_fresh(dynamic))
+    return dict(wrench_measured=freeze(measured), wrench_gravity=freeze(static),
+                wrench_dynamic=freeze(dynamic))
 
 
 def step(params: ControllerParams, state: ControllerState, inputs: ControllerInputs,
@@ -724,7 +716,7 @@ def step(params: ControllerParams, state: ControllerState, inputs: ControllerInp
     n1 = state.n + 1
     if _needs_adc(params) and inputs.adc_counts is None:
         raise ValueError(f"controller mode {params.mode!r} needs the A/D counts (adc_counts)")
-    measured = _fresh(legs.lengths_from_counts(geom, inputs.leg_counts))
+    measured = freeze(legs.lengths_from_counts(geom, inputs.leg_counts))
 
     common = dict(n=n1, previous_measured_lengths_m=measured)
     W_dyn = None
@@ -774,7 +766,7 @@ def step(params: ControllerParams, state: ControllerState, inputs: ControllerInp
     if res.ok:
         new = replace(
             state,
-            leg_command=_fresh(legs.leg_commands(geom, q.leg_lengths_m, params.round_commands)),
+            leg_command=freeze(legs.leg_commands(geom, q.leg_lengths_m, params.round_commands)),
             command_lengths_m=shared_read_only(q.leg_lengths_m),
             command_pose=shared_read_only(sample.pose),
             command_twist=shared_read_only(sample.twist),

@@ -303,7 +303,7 @@ class PoseQuantities:
 def _finite(*arrays) -> bool:
     """Every entry finite: np.all(np.isfinite(a)) on floats, at a fraction of the cost for
     a few (6,) arrays (every control step)."""
-    return all(math.isfinite(v) for a in arrays for v in a.tolist())
+    return all(all(map(math.isfinite, a.tolist())) for a in arrays)
 
 
 def pose_quantities(geom, pose) -> PoseQuantities:
@@ -399,7 +399,8 @@ def _within(values, limit: float) -> bool:
     The checks run every control step and nearly always pass; they build the masks
     (numpy) for the message only when this fails.
     """
-    return all(abs(v) <= limit for v in np.asarray(values, dtype=float).tolist())
+    # limit >= |v| through map: C loops, no Python frame per value; NaN compares False
+    return all(map(float(limit).__ge__, map(abs, np.asarray(values, dtype=float).tolist())))
 
 
 def _legs(mask) -> str:
@@ -457,7 +458,8 @@ def check(
         L = cmd.leg_lengths_m
         if SafetyCode.ACTUATOR_LIMITS in run:
             lo, hi = limits.actuator_range_m(geom)
-            if not all(lo <= x <= hi for x in L.tolist()):      # floats, as _within
+            Lf = L.tolist()
+            if not (all(map(float(lo).__le__, Lf)) and all(map(float(hi).__ge__, Lf))):   # as _within
                 bad = ~((L >= lo) & (L <= hi))
                 found[SafetyCode.ACTUATOR_LIMITS] = (
                     f"leg(s) {_legs(bad)} commanded to {L[bad].tolist()} m, outside [{lo}, {hi}] m"
@@ -474,7 +476,7 @@ def check(
                 )
         if SafetyCode.COLLIDE in run:
             d = cmd.adjacent_distances_m
-            if not all(x >= geom.leg_diameter_m for x in d.tolist()):   # floats, as _within
+            if not all(map(float(geom.leg_diameter_m).__le__, d.tolist())):   # as _within
                 bad = ~(d >= geom.leg_diameter_m)
                 pairs = ", ".join(f"{i + 1}-{(i + 1) % 6 + 1}" for i in np.flatnonzero(bad))
                 found[SafetyCode.COLLIDE] = (
@@ -518,7 +520,7 @@ def check(
                 f"{limits.rated_flow_m3_s} m^3/s"
             )
 
-    tripped = tuple(c for c in CHECK_ORDER if c in found)
+    tripped = tuple(c for c in CHECK_ORDER if c in found) if found else ()
     return SafetyResult(
         code=tripped[0] if tripped else SafetyCode.OK,
         tripped=tripped,
