@@ -154,6 +154,10 @@ FLOW_MARGIN = 1.1
 ACTUATOR_MARGIN_M = 0.010
 
 
+#: Every check (check's default), built once rather than per control step.
+_ALL_CHECKS = frozenset(CHECK_ORDER)
+
+
 def saturation_error_counts(servo: ServoParams) -> float:
     """PD error at which the D/A saturates, counts: 32767 * 256 / Kp (report 2.4).
 
@@ -432,7 +436,7 @@ def check(
     SafetyResult
     """
     found: dict[SafetyCode, str] = {}
-    run = set(CHECK_ORDER if only is None else only)
+    run = _ALL_CHECKS if only is None else frozenset(only)
     cmd = inputs.command
 
     if SafetyCode.PANIC in run and bool(inputs.panic):

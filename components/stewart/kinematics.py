@@ -55,6 +55,11 @@ legs and the LU factors of its inverse Jacobian) from tick to tick
 (:func:`solve_forward`): Newton's first step reuses the factors, so a tick factorizes one
 6x6 matrix, which then also serves the twist and its derivative
 (:func:`twist_from_leg_rates`, :func:`twist_dot_from_leg_accels`).
+The safety quantities (:func:`joint_angles`, :func:`adjacent_leg_distances`,
+:func:`safety_quantities`, every control step in the controller) are the exception: after
+the legs' matrix product they work on plain floats, leg by leg, because their many
+short operations (branches, clamps, atan2) cost less as Python arithmetic on six legs
+than as numpy calls on (6,) arrays.
 """
 
 from __future__ import annotations
