@@ -43,6 +43,7 @@ from .fmi import FmuInstance, Port, Variable
 from .interrupts import Interrupted, SignalFlag
 from .names import Ref
 from .observers import Progress, Recorder, StopConditions
+from .proxy import ProxyInstance, ProxyPort
 from .scenario import Scenario
 from .timebase import TimeGrid
 from .watchdog import Watch, WatchdogInterrupt
@@ -315,7 +316,6 @@ class Execution:
         sc = self.scenario
         for name, spec in sc.instances.items():
             if spec.isolate:
-                from .proxy import ProxyInstance
                 inst = ProxyInstance(spec.fmu, name, watchdog=sc.watchdog)
             else:
                 inst = FmuInstance(spec.fmu, name)
@@ -488,10 +488,13 @@ class Execution:
     def _locate_call(self, frame) -> tuple | None:
         """(instance, FMI function, tick) of the call the run thread's stack ``frame`` is in:
         the innermost frame of an FMU instance, port or slot names the function, a slot's
-        frame the tick."""
+        frame the tick. None while the thread waits for an instance hosted apart: its
+        proxy bounds that call itself (and kills the process)."""
         instance = function = tick = None
         while frame is not None:
             owner = frame.f_locals.get("self")
+            if isinstance(owner, (ProxyInstance, ProxyPort)) and instance is None:
+                return None
             inst = owner if isinstance(owner, FmuInstance) else getattr(owner, "inst", None) \
                 if isinstance(owner, Port) else owner.fmu if isinstance(owner, _Slot) else None
             if inst is not None:
@@ -503,7 +506,7 @@ class Execution:
                     tick = frame.f_locals.get("k")
                     break
             frame = frame.f_back
-        return None if instance is None else (instance, function or "an FMU call", tick)
+        return (instance or "?", function or "an FMU call", tick)
 
     def _timeout(self, fired: tuple) -> WatchdogTimeout:
         instance, function, tick = fired
@@ -581,6 +584,7 @@ class Execution:
             if progress is not None:
                 progress.close()
             for slot in self.slots.values():
+                self._beat[0] -= 1      # each close gets the watchdog's whole limit
                 slot.fmu.close()
         stats.wall = wallclock.perf_counter() - wall0
         stats.inside_fmus = {n: s.seconds for n, s in self.slots.items()}

@@ -46,8 +46,9 @@ class WatchdogInterrupt(BaseException):
 class Watch:
     """Heartbeat, monitor thread and signal handler of one run (a context manager).
 
-    ``locate(frame)`` -> (instance, FMI function, tick) or None names the call a stack is
-    in; ``on_stuck(found)`` is stage 2 (module doc). ``beat`` is bumped by the run."""
+    ``locate(frame)`` -> (instance, FMI function, tick) names the call a stack is in, or
+    None for a call watched elsewhere; ``on_stuck(found)`` is stage 2 (module doc).
+    ``beat`` is bumped by the run."""
 
     def __init__(self, limit: float, locate: Callable, on_stuck: Callable[[tuple], None]):
         self.limit = float(limit)
@@ -92,8 +93,11 @@ class Watch:
                 continue
             if wallclock.monotonic() - since < self.limit:
                 continue
-            frame = sys._current_frames().get(self._run_thread)
-            self.fired = self._locate(frame) or ("?", "an FMU call", None)
+            found = self._locate(sys._current_frames().get(self._run_thread))
+            if found is None:       # a call that is watched elsewhere (an isolated instance's)
+                since = wallclock.monotonic()
+                continue
+            self.fired = found
             if self._signal:
                 signal.pthread_kill(self._run_thread, WATCHDOG_SIGNAL)
             if not self._stop.wait(GRACE_S):
