@@ -18,8 +18,10 @@ after a ``set``) is one round trip per call. ``python benchmarks/bench_isolation
 prints the cost per step.
 
 The child ignores SIGINT and SIGTERM: the master handles interruption (:mod:`.interrupts`)
-and closes its instances, the hosted one included. FMU log messages are logged in the
-child under the same logger names, at the level the master's logger has.
+and closes its instances, the hosted one included. The FMU's log messages (at the level
+the master's logger ``ves.fmu.<instance>`` has) travel with each reply and are logged in
+the master under that logger, as for an instance in process; those of a call the child
+did not survive are lost with it.
 """
 from __future__ import annotations
 
@@ -49,12 +51,17 @@ def _serve(conn, fmu_path: str, name: str, log_level: int) -> None:
     """The child's loop: one request, one reply, until ``close`` (or the pipe ends)."""
     for s in (signal.SIGINT, signal.SIGTERM):
         signal.signal(s, signal.SIG_IGN)
-    logging.basicConfig(level=log_level, format="%(levelname)s %(name)s: %(message)s")
+    records: list = []
+    handler = _Forward(records)
+    logger = logging.getLogger(f"ves.fmu.{name}")
+    logger.setLevel(log_level)
+    logger.addHandler(handler)
+    logger.propagate = False
     fmu = FmuFile(Path(fmu_path))
     inst = FmuInstance(fmu, name)
     ports, outputs = [], []
     step = None
-    conn.send(("ok", None))
+    conn.send(("ok", None, []))
     while True:
         try:
             request = conn.recv()
@@ -95,11 +102,26 @@ def _serve(conn, fmu_path: str, name: str, log_level: int) -> None:
                 inst.exit_initialization()
             elif op == "close":
                 inst.close()
-                conn.send(("ok", None))
+                conn.send(("ok", None, handler.take()))
                 return
-            conn.send(("ok", reply))
+            conn.send(("ok", reply, handler.take()))
         except SimulationError as exc:
-            conn.send(("error", exc.detail, exc.time, exc.variable))
+            conn.send(("error", exc.detail, exc.time, exc.variable, handler.take()))
+
+
+class _Forward(logging.Handler):
+    """Keeps the child's log records (level, message) for the next reply."""
+
+    def __init__(self, records: list):
+        super().__init__()
+        self.records = records
+
+    def emit(self, record: logging.LogRecord) -> None:
+        self.records.append((record.levelno, record.getMessage()))
+
+    def take(self) -> list:
+        taken, self.records[:] = list(self.records), []
+        return taken
 
 
 def _put(ports: list, pending: list) -> None:
@@ -132,6 +154,7 @@ class ProxyInstance:
         self._outputs: list[ProxyPort] = []
         self._pending: dict[int, list] = {}
         self._fresh = False     #: the output ports' cached values are the FMU's current ones
+        self._log = logging.getLogger(f"ves.fmu.{name}")
 
     # -- the calls -------------------------------------------------------------------------
     def _call(self, request: tuple, function: str, t: float | None, limit: float | None = None):
@@ -150,6 +173,8 @@ class ProxyInstance:
             reply = conn.recv()
         except (EOFError, OSError):
             self._ended(function, t)
+        for level, message in reply[-1]:
+            self._log.log(level, "%s", message)
         if reply[0] == "error":
             raise SimulationError(self.name, reply[1], reply[2], reply[3])
         return reply[1]
@@ -184,7 +209,7 @@ class ProxyInstance:
     # -- lifecycle -------------------------------------------------------------------------
     def instantiate(self) -> None:
         ours, theirs = socket.socketpair()
-        level = logging.getLogger(f"ves.fmu.{self.name}").getEffectiveLevel()
+        level = self._log.getEffectiveLevel()
         env = dict(os.environ)
         env["PYTHONPATH"] = os.pathsep.join([_PACKAGE_ROOT, *filter(None, [env.get("PYTHONPATH")])])
         with theirs:
@@ -196,7 +221,7 @@ class ProxyInstance:
             self._kill()
             raise SimulationError(self.name, f"its host process did not start within {START_TIMEOUT_S:g} s")
         try:
-            parent.recv()
+            parent.recv()       # ("ok", None, []): the FMU is loaded
         except EOFError:
             self._ended("loading the FMU", None)
         self._call(("instantiate",), _function(self, "instantiate"), None)
@@ -214,7 +239,7 @@ class ProxyInstance:
             try:
                 self._call(("close",), _function(self, "close"), self.time, CLOSE_TIMEOUT_S)
             except SimulationError as exc:
-                logging.getLogger(f"ves.fmu.{self.name}").warning("[%s] %s", self.name, exc)
+                self._log.warning("[%s] %s", self.name, exc)
             else:
                 self._kill(CLOSE_TIMEOUT_S)     # it has freed the instance and is ending
                 return

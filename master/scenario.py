@@ -29,7 +29,7 @@ _log = logging.getLogger("master.scenario")
 _TOP_KEYS = {"simulation", "parameters", "instances", "connections", "record", "output", "plots"}
 _SHARED_KEYS = {"value", "bind", "description"}
 _SIM_KEYS = {"description", "start", "stop", "base_step", "algorithm", "order", "seed",
-             "stop_when", "stop_report", "watchdog"}
+             "stop_when", "stop_report", "watchdog", "isolate"}
 _INSTANCE_KEYS = {"component", "fmu", "fmi", "step", "parameters", "start", "isolate"}
 #: s a single FMU call may take by default (``simulation.watchdog``; 0: no limit): far above
 #: any sane step of the FMUs this project runs (a pythonfmu VES step takes well under 0.1 s)
@@ -243,7 +243,12 @@ def scenario_from_data(data: dict, path: Path, text: str, components: ComponentR
               f"got {watchdog!r}")
         watchdog = DEFAULT_WATCHDOG_S
 
-    instances = _instances(c, data, base_dir, components)
+    isolate = sim.get("isolate", False)
+    if not isinstance(isolate, bool):
+        c.add("simulation.isolate", f"must be true or false, got {isolate!r}")
+        isolate = False
+
+    instances = _instances(c, data, base_dir, components, isolate)
     c.broken_instances = _declared_instances(data) - set(instances)
     base_step = _base_step(c, sim, instances)
 
@@ -356,7 +361,8 @@ def _declared_instances(data: dict) -> set[str]:
 
 
 def _instances(c: _Collector, data: dict, base_dir: Path,
-               resolver: ComponentResolver | None) -> dict[str, Instance]:
+               resolver: ComponentResolver | None, isolate_all: bool = False) -> dict[str, Instance]:
+    """The instances; ``isolate_all`` (``simulation.isolate``) is each one's default ``isolate``."""
     table = _table(c, data, "instances")
     if not table:
         c.add("instances", "a scenario needs at least one instance")
@@ -404,7 +410,7 @@ def _instances(c: _Collector, data: dict, base_dir: Path,
             continue
         if step is None:
             continue
-        isolate = spec.get("isolate", False)
+        isolate = spec.get("isolate", isolate_all)
         if not isinstance(isolate, bool):
             c.add(f"{where}.isolate", f"must be true or false, got {isolate!r}")
             isolate = False

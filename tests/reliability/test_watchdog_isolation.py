@@ -107,3 +107,19 @@ def test_a_watchdog_of_zero_is_off_and_a_bad_one_is_refused(write_scenario, caps
     text = probe_pair().replace('[instances.a]\ncomponent = "probe"\n', '[instances.a]\ncomponent = "probe"\nisolate = 1\n')
     assert main(["validate", str(write_scenario(text, name="iso"))]) == 2
     assert "instances.a.isolate" in capsys.readouterr().err
+
+
+def test_simulation_isolate_hosts_every_instance_apart_unless_one_says_otherwise(write_scenario):
+    text = probe_pair().replace("[simulation]\n", "[simulation]\nisolate = true\n", 1)
+    text = text.replace('[instances.b]\ncomponent = "probe"\n', '[instances.b]\ncomponent = "probe"\nisolate = false\n')
+    sc = master.load(write_scenario(text))
+    assert (sc.instances["a"].isolate, sc.instances["b"].isolate) == (True, False)
+
+
+def test_a_hosted_instances_log_messages_reach_the_masters_logger(write_scenario, caplog):
+    """The probe's Python exception is logged by pythonfmu in the child; the record comes
+    back with the reply, under the instance's logger, as it would in process."""
+    path = _scenario(write_scenario, f"fail_at_step = {FAULT_STEP}", isolate=True)
+    with caplog.at_level("DEBUG", logger="ves.fmu.a"), pytest.raises(SimulationError):
+        master.simulate(path)
+    assert any(r.name == "ves.fmu.a" and "probe failure requested" in r.getMessage() for r in caplog.records)
