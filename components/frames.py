@@ -68,6 +68,8 @@ __all__ = [
     "angle_accels_from_omega_dot",
     "twist_from_pose_rates",
     "twist_dot_from_pose_accels",
+    "twist_list",
+    "twist_dot_list",
     "pose_rates_from_twist",
     "pose_accels_from_twist_dot",
     "shift_wrench",
@@ -321,8 +323,7 @@ def twist_from_pose_rates(pose, pose_rates) -> np.ndarray:
     -------
     twist : ndarray, (6,), m/s then rad/s.
     """
-    x = np.asarray(pose_rates, dtype=float).tolist()
-    return np.array(x[:3] + _omega_floats(pose, x[3:6]))
+    return np.array(twist_list(pose, np.asarray(pose_rates, dtype=float).tolist()))
 
 
 def twist_dot_from_pose_accels(pose, pose_rates, pose_accels) -> np.ndarray:
@@ -338,17 +339,30 @@ def twist_dot_from_pose_accels(pose, pose_rates, pose_accels) -> np.ndarray:
     -------
     twist_dot : ndarray, (6,), m/s^2 then rad/s^2.
     """
-    ad, bd, gd = np.asarray(pose_rates, dtype=float)[3:6].tolist()
-    x = np.asarray(pose_accels, dtype=float).tolist()
-    add, bdd, gdd = x[3:6]
+    return np.array(twist_dot_list(pose, np.asarray(pose_rates, dtype=float).tolist(),
+                                   np.asarray(pose_accels, dtype=float).tolist()))
+
+
+def twist_list(pose, rates: list) -> list:
+    """:func:`twist_from_pose_rates` on plain floats: ``rates`` a list of 6 floats (pose
+    indexable), the twist as a list (the controller's trajectory works on floats, every
+    control step, where numpy's cost per call on 3-vectors is many times the arithmetic)."""
+    return rates[:3] + _omega_floats(pose, rates[3:6])
+
+
+def twist_dot_list(pose, rates: list, accels: list) -> list:
+    """:func:`twist_dot_from_pose_accels` on plain floats (lists of 6 floats), as
+    :func:`twist_list`."""
+    ad, bd, gd = rates[3:6]
+    add, bdd, gdd = accels[3:6]
     cb, sb, cg, sg = _e_trig(pose)
     # omega_dot = E @ accels + Edot @ rates (euler_rate_matrix, euler_rate_matrix_dot)
     # written out on floats, as _omega_floats
-    e_acc = _omega_floats(pose, x[3:6])
+    e_acc = _omega_floats(pose, accels[3:6])
     edot_rates = [(-sg * cb * gd - cg * sb * bd) * ad + (-cg * gd) * bd,
                   (cg * cb * gd - sg * sb * bd) * ad + (-sg * gd) * bd,
                   (-cb * bd) * ad]
-    return np.array(x[:3] + [u + v for u, v in zip(e_acc, edot_rates)])
+    return accels[:3] + [u + v for u, v in zip(e_acc, edot_rates)]
 
 
 def _e_trig(pose) -> tuple[float, float, float, float]:

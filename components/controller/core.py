@@ -102,6 +102,7 @@ match, force and gravity parameters from different mounting files.
 from __future__ import annotations
 
 import math
+import operator
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -116,7 +117,7 @@ from . import force as fm
 from . import legs
 from .emulation import (augmented_modal_mass, plates_compensation, plates_rigid_body, robot_compensation,
                         robot_rigid_body)
-from .gravity import GravityParams, static_wrench
+from .gravity import GravityParams, static_wrench_tuple
 from .safety import (
     SafetyCode,
     SafetyInputs,
@@ -666,9 +667,13 @@ def _wrenches(params: ControllerParams, state: ControllerState, inputs: Controll
     sensor-frame wrench), rotated with the command pose in force during the step
     (module doc)."""
     pose = state.command_pose
-    measured = fm.wrench_P_to_I(fm.wrench_S_to_P(params.force, W_S), pose)
-    static = static_wrench(params.gravity, inputs.q, pose)
-    dynamic = measured - static
+    # on plain floats, the pose's rotation computed once for both wrenches (every control
+    # step; fm.wrench_P_to_I and static_wrench compute these values on the same floats)
+    R = frames.rotation_xyz_rows(pose[3:6])
+    measured_t = frames.rotate_wrench_tuple(R, fm.wrench_S_to_P_tuple(params.force, W_S.tolist()))
+    static_t = static_wrench_tuple(params.gravity, inputs.q, R)
+    measured, static = np.array(measured_t), np.array(static_t)
+    dynamic = np.array(list(map(operator.sub, measured_t, static_t)))     # measured - static
     if params.estimates_felt_acceleration:
         felt = (params.platform_response.C @ state.felt_filter)[0]     # the acceleration felt at t_n
     if params._plates is not None:
@@ -764,15 +769,30 @@ def step(params: ControllerParams, state: ControllerState, inputs: ControllerInp
         common["felt_filter"] = read_only(params.platform_response.A @ state.felt_filter
                                           + params.platform_response.B * state.command_twist_dot)
     if res.ok:
-        new = replace(
-            state,
+        # built field by field rather than through dataclasses.replace (every control step):
+        # the command and the step's results new, the rest carried from state (every field
+        # of ControllerState named: a field added there must be added here)
+        new = ControllerState(
+            n=n1,
             leg_command=freeze(legs.leg_commands(geom, q.leg_lengths_m, params.round_commands)),
             command_lengths_m=shared_read_only(q.leg_lengths_m),
             command_pose=shared_read_only(sample.pose),
             command_twist=shared_read_only(sample.twist),
             command_twist_dot=shared_read_only(sample.twist_dot),
+            previous_measured_lengths_m=measured,
+            tripped=state.tripped,
+            code=state.code,
+            tripped_codes=state.tripped_codes,
+            details=state.details,
             model=model,
-            **common,
+            calibration=common.get("calibration", state.calibration),
+            wrench_measured_S=common.get("wrench_measured_S", state.wrench_measured_S),
+            wrench_measured=common.get("wrench_measured", state.wrench_measured),
+            wrench_gravity=common.get("wrench_gravity", state.wrench_gravity),
+            wrench_dynamic=common.get("wrench_dynamic", state.wrench_dynamic),
+            felt_filter=common.get("felt_filter", state.felt_filter),
+            admittance=common.get("admittance", state.admittance),
+            admittance_q=common.get("admittance_q", state.admittance_q),
         )
     else:
         # Hold: the last safe command stays, the motion stops, the model freezes.

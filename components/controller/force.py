@@ -47,7 +47,8 @@ import numpy as np
 from .. import frames
 from ..arrays import read_only
 
-__all__ = ["ForceParams", "force_params", "sensor_wrench", "wrench_S_to_P", "wrench_P_to_I", "measure"]
+__all__ = ["ForceParams", "force_params", "sensor_wrench", "wrench_S_to_P", "wrench_S_to_P_tuple", "wrench_P_to_I",
+           "measure"]
 
 #: Largest accepted condition number of S_proc / C_proc: beyond it the inverse keeps
 #: fewer than 4 significant digits at double precision (a malformed matrix, not a sensor).
@@ -166,11 +167,15 @@ def wrench_S_to_P(params: ForceParams, W_S) -> np.ndarray:
     -------
     W_P : ndarray, (6,)
     """
+    return np.array(wrench_S_to_P_tuple(params, np.asarray(W_S, dtype=float).tolist()))
+
+
+def wrench_S_to_P_tuple(params: ForceParams, W_S) -> tuple:
+    """:func:`wrench_S_to_P` on plain floats: W_S a sequence of 6 floats, a tuple returned."""
     # on plain floats (frames' tuple forms): the controller does this every step, and
     # numpy's cost per call on 3-vectors is many times the arithmetic
-    W = np.asarray(W_S, dtype=float).tolist()
-    W = frames.rotate_wrench_tuple(params.R_PS.tolist(), W)
-    return np.array(frames.shift_wrench_tuple(W, params.sensor_origin_P.tolist()))
+    W = frames.rotate_wrench_tuple(params.R_PS.tolist(), W_S)
+    return frames.shift_wrench_tuple(W, params.sensor_origin_P.tolist())
 
 
 def wrench_P_to_I(W_P, pose) -> np.ndarray:

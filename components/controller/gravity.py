@@ -30,6 +30,8 @@ compensation off, and the same scenario value must switch the robot's gravity of
 
 from __future__ import annotations
 
+import operator
+
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -41,7 +43,7 @@ from ..robot.dynamics import gravity_wrench
 from ..robot.model import mass_properties
 from ..stewart.mounting import load_mounting
 
-__all__ = ["STANDARD_GRAVITY_M_S2", "DEFAULT_MOUNTING", "GravityParams", "static_wrench"]
+__all__ = ["STANDARD_GRAVITY_M_S2", "DEFAULT_MOUNTING", "GravityParams", "static_wrench", "static_wrench_tuple"]
 
 #: Standard gravity (CGPM 1901), m/s^2. Assumption: the report prints no value.
 STANDARD_GRAVITY_M_S2 = GRAVITY_M_S2  # components/environment.py: one source with the robot
@@ -115,11 +117,17 @@ def static_wrench(params: GravityParams, q, pose) -> np.ndarray:
     W : ndarray, (6,)
         N then N m; zeros when gravity is off.
     """
+    return np.array(static_wrench_tuple(params, q, frames.rotation_xyz_rows(np.asarray(pose, dtype=float)[3:6])))
+
+
+def static_wrench_tuple(params: GravityParams, q, R) -> tuple:
+    """:func:`static_wrench` on plain floats, given the pose's rotation as 3 rows of 3 floats
+    (:func:`..frames.rotation_xyz_rows`; the controller rotates the measured wrench with the
+    same rows, computed once per step). Returns a tuple of 6 floats."""
     if not params.enabled:
-        return np.zeros(6)
+        return (0.0,) * 6
     # on plain floats (every control step; numpy's cost per call on 3- and 6-vectors
     # is many times the arithmetic): g_P = R^T g, W = 0 + plates + robot, R W
-    R = frames.rotation_xyz_rows(np.asarray(pose, dtype=float)[3:6])
     gx, gy, gz = params.gravity_I.tolist()
     g_P = [R[0][j] * gx + R[1][j] * gy + R[2][j] * gz for j in range(3)]
     W = (0.0,) * 6                          # about the {P} origin, {P} axes
@@ -135,8 +143,8 @@ def static_wrench(params: GravityParams, q, pose) -> np.ndarray:
         mass, com, _ = mass_properties(params.robot, qa)
         # the flange frame is parallel to {P} at mounting.flange_origin_P
         W = _add6(W, gravity_wrench(mass, (com + params.mounting.flange_origin_P).tolist(), g_P))
-    return np.array(frames.rotate_wrench_tuple(R, W))
+    return frames.rotate_wrench_tuple(R, W)
 
 
 def _add6(a, b) -> tuple:
-    return tuple(x + y for x, y in zip(a, b))
+    return tuple(map(operator.add, a, b))    # a + b entry by entry, without a Python frame per entry

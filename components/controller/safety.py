@@ -397,14 +397,29 @@ def _beyond(values, limit: float) -> np.ndarray:
     return ~(np.abs(np.asarray(values, dtype=float)) <= limit)
 
 
-def _within(values, limit: float) -> bool:
-    """Every |value| <= limit (NaN fails): ``not _beyond(values, limit).any()`` on floats.
+def _within(values: list, limit: float) -> bool:
+    """Every |value| <= limit (NaN fails), values a list of floats: ``not _beyond(values,
+    limit).any()`` on floats.
 
-    The checks run every control step and nearly always pass; they build the masks
+    The checks run every control step and nearly always pass; they work on lists of floats
+    (numpy's cost per call on (6,) arrays is many times the arithmetic) and build the masks
     (numpy) for the message only when this fails.
     """
     # limit >= |v| through map: C loops, no Python frame per value; NaN compares False
-    return all(map(float(limit).__ge__, map(abs, np.asarray(values, dtype=float).tolist())))
+    return all(map(float(limit).__ge__, map(abs, values)))
+
+
+def _differences(a, b) -> list:
+    """a - b entry by entry, as floats (the values of numpy's a - b)."""
+    return list(map(float.__sub__, _floats(a), _floats(b)))
+
+
+def _floats(values) -> list:
+    return np.asarray(values, dtype=float).tolist()
+
+
+#: The outcome of a step that trips nothing (immutable; built once, not per step).
+_NOTHING_TRIPPED = SafetyResult(code=SafetyCode.OK)
 
 
 def _legs(mask) -> str:
@@ -446,10 +461,11 @@ def check(
         found[SafetyCode.KINEMATICS] = cmd.error or "kinematics failed"
 
     if SafetyCode.MOTION_LIMITS in run:
-        dev = cmd.pose - geom.home_pose
+        devf = _differences(cmd.pose, geom.home_pose)
         lim_m = geom.workspace_translation_m + limits.motion_tolerance_m
         lim_rad = geom.workspace_rotation_rad + limits.motion_tolerance_rad
-        if not (_within(dev[:3], lim_m) and _within(dev[3:], lim_rad)):
+        if not (_within(devf[:3], lim_m) and _within(devf[3:], lim_rad)):
+            dev = cmd.pose - geom.home_pose
             bad = ~(np.abs(dev) <= np.array([lim_m] * 3 + [lim_rad] * 3))
             names = np.array(["x", "y", "z", "alpha", "beta", "gamma"])[bad]
             found[SafetyCode.MOTION_LIMITS] = (
@@ -469,8 +485,8 @@ def check(
                     f"leg(s) {_legs(bad)} commanded to {L[bad].tolist()} m, outside [{lo}, {hi}] m"
                 )
         if SafetyCode.JOINT_LIMITS in run:
-            if not (_within(cmd.universal_rad, geom.universal_joint_max_rad)
-                    and _within(cmd.spherical_rad, geom.spherical_joint_max_rad)):
+            if not (_within(cmd.universal_rad.tolist(), geom.universal_joint_max_rad)
+                    and _within(cmd.spherical_rad.tolist(), geom.spherical_joint_max_rad)):
                 bu = _beyond(cmd.universal_rad, geom.universal_joint_max_rad)
                 bs = _beyond(cmd.spherical_rad, geom.spherical_joint_max_rad)
                 found[SafetyCode.JOINT_LIMITS] = (
@@ -488,8 +504,8 @@ def check(
                     f"diameter {geom.leg_diameter_m} m"
                 )
         if SafetyCode.VELOCITY in run and inputs.previous_leg_lengths_m is not None:
-            step = L - np.asarray(inputs.previous_leg_lengths_m, dtype=float)
-            if not _within(step, limits.leg_speed_limit_m_s * period_s):
+            if not _within(_differences(L, inputs.previous_leg_lengths_m), limits.leg_speed_limit_m_s * period_s):
+                step = L - np.asarray(inputs.previous_leg_lengths_m, dtype=float)
                 bad = _beyond(step, limits.leg_speed_limit_m_s * period_s)
                 found[SafetyCode.VELOCITY] = (
                     f"leg(s) {_legs(bad)} commanded at {(step[bad] / period_s).tolist()} m/s, "
@@ -502,9 +518,9 @@ def check(
         and meas is not None
         and inputs.active_command_lengths_m is not None
     ):
-        err = np.asarray(inputs.active_command_lengths_m, dtype=float) - np.asarray(meas, dtype=float)
         lim = limits.position_error_limit_m
-        if not _within(err, lim):
+        if not _within(_differences(inputs.active_command_lengths_m, meas), lim):
+            err = np.asarray(inputs.active_command_lengths_m, dtype=float) - np.asarray(meas, dtype=float)
             bad = _beyond(err, lim)
             found[SafetyCode.POSITION_ERROR] = (
                 f"leg(s) {_legs(bad)} position error {err[bad].tolist()} m, limit {lim} m"
@@ -515,16 +531,21 @@ def check(
         and meas is not None
         and inputs.previous_measured_lengths_m is not None
     ):
-        speed = (np.asarray(meas, dtype=float) - np.asarray(inputs.previous_measured_lengths_m, dtype=float)) / period_s
-        flow = limits.piston_area_m2 * speed
-        if not _within(flow, limits.rated_flow_m3_s):
+        area = limits.piston_area_m2
+        # area * ((meas - previous) / h) per leg, the array expression below on floats
+        if not _within([area * (dm / period_s) for dm in _differences(meas, inputs.previous_measured_lengths_m)],
+                       limits.rated_flow_m3_s):
+            speed = (np.asarray(meas, dtype=float) - np.asarray(inputs.previous_measured_lengths_m, dtype=float)) / period_s
+            flow = limits.piston_area_m2 * speed
             bad = _beyond(flow, limits.rated_flow_m3_s)
             found[SafetyCode.FLOW_LIMITS] = (
                 f"leg(s) {_legs(bad)} flow {flow[bad].tolist()} m^3/s, rated "
                 f"{limits.rated_flow_m3_s} m^3/s"
             )
 
-    tripped = tuple(c for c in CHECK_ORDER if c in found) if found else ()
+    if not found:
+        return _NOTHING_TRIPPED
+    tripped = tuple(c for c in CHECK_ORDER if c in found)
     return SafetyResult(
         code=tripped[0] if tripped else SafetyCode.OK,
         tripped=tripped,

@@ -195,31 +195,38 @@ def evaluate(params: TrajectoryParams, initial_pose, n: int, period_s: float) ->
     if int(n) != n or n < 0:
         raise ValueError(f"step index must be a non-negative integer, got {n!r}")
     n = int(n)
-    initial = np.asarray(initial_pose, dtype=float).reshape(6)
     n0, n_ramp = ramp_steps(params, period_s)
     t = n * period_s
-    d = params.ramp_displacement
-
+    # per coordinate on plain floats: six coordinates' arithmetic costs less in Python than
+    # the numpy calls on (6,) arrays it replaces (every control step); each value is the
+    # same product or sum, in the same order, as the array expression in its comment
+    initial = np.asarray(initial_pose, dtype=float).reshape(6).tolist()
+    d = params.ramp_displacement.tolist()
     k = n - n0
     if k <= 0:
-        ramp = np.zeros(6)
+        ramp = [0.0] * 6
     elif k >= n_ramp:
-        ramp = d.copy()  # exactly d: the report's final coordinate
+        ramp = d  # exactly d: the report's final coordinate
     else:
-        ramp = d * (k / n_ramp)
-    ramp_rate = d / params.ramp_duration_s if 0 <= k < n_ramp else np.zeros(6)
+        f = k / n_ramp
+        ramp = [di * f for di in d]                                     # d * (k / N)
+    if 0 <= k < n_ramp:
+        ramp_rate = [di / params.ramp_duration_s for di in d]           # d / t_final
+    else:
+        ramp_rate = [0.0] * 6
 
-    w = 2.0 * math.pi * params.sine_frequency_hz
-    A = params.sine_amplitude
-    s, c = np.sin(w * t), np.cos(w * t)
-
-    pose = initial + ramp + A * s
-    rates = ramp_rate + A * w * c
-    accels = -A * w * w * s + 0.0  # + 0.0 turns -0.0 into 0.0 in the outputs
-    twist = frames.twist_from_pose_rates(pose, rates)
-    twist_dot = frames.twist_dot_from_pose_accels(pose, rates, accels)
-    for a in (pose, rates, accels, twist, twist_dot):   # the sample's own arrays, frozen as it is
-        a.setflags(write=False)
+    pose, rates, accels = [], [], []
+    for p0, r, rr, a, fi in zip(initial, ramp, ramp_rate, params.sine_amplitude.tolist(),
+                                params.sine_frequency_hz.tolist()):
+        w = 2.0 * math.pi * fi
+        s, c = math.sin(w * t), math.cos(w * t)
+        pose.append(p0 + r + a * s)                                     # initial + ramp + A sin
+        rates.append(rr + a * w * c)                                    # ramp rate + A w cos
+        accels.append(-a * w * w * s + 0.0)  # + 0.0 turns -0.0 into 0.0 in the outputs
+    twist = frames.twist_list(pose, rates)
+    twist_dot = frames.twist_dot_list(pose, rates, accels)
+    # the sample's own arrays, frozen as it is
+    pose, rates, accels, twist, twist_dot = (_frozen(v) for v in (pose, rates, accels, twist, twist_dot))
     return TrajectorySample(
         time_s=t,
         pose=pose,
@@ -228,3 +235,9 @@ def evaluate(params: TrajectoryParams, initial_pose, n: int, period_s: float) ->
         twist=twist,
         twist_dot=twist_dot,
     )
+
+
+def _frozen(values: list) -> np.ndarray:
+    a = np.array(values)
+    a.setflags(write=False)
+    return a
