@@ -46,9 +46,15 @@ def shared_read_only(a) -> np.ndarray:
     ndarray
         dtype float, ``flags.writeable`` False.
     """
-    if isinstance(a, np.ndarray) and a.dtype == np.float64 and a.base is None and not a.flags.writeable:
+    # the dtype by identity first (numpy's native float64 descriptor is one object; the
+    # comparison costs twice as much, and this runs for every output of every step)
+    if (isinstance(a, np.ndarray) and (a.dtype is _FLOAT64 or a.dtype == np.float64) and a.base is None
+            and not a.flags.writeable):
         return a
     return read_only(a)
+
+
+_FLOAT64 = np.dtype(np.float64)
 
 
 def freeze(a: np.ndarray) -> np.ndarray:

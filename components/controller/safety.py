@@ -98,7 +98,7 @@ import numpy as np
 
 from ..actuators.servo import ServoParams
 from ..units import INCH_M
-from ..stewart.kinematics import KinematicsError, safety_quantities
+from ..stewart.kinematics import KinematicsError, safety_quantities_lists
 
 __all__ = [
     "SafetyCode",
@@ -304,10 +304,10 @@ class PoseQuantities:
     error: str = ""
 
 
-def _finite(*arrays) -> bool:
-    """Every entry finite: np.all(np.isfinite(a)) on floats, at a fraction of the cost for
-    a few (6,) arrays (every control step)."""
-    return all(all(map(math.isfinite, a.tolist())) for a in arrays)
+def _frozen(values: list) -> np.ndarray:
+    a = np.array(values)
+    a.setflags(write=False)
+    return a
 
 
 def pose_quantities(geom, pose) -> PoseQuantities:
@@ -326,16 +326,21 @@ def pose_quantities(geom, pose) -> PoseQuantities:
     PoseQuantities
     """
     pose = np.array(pose, dtype=float).reshape(6)
-    if not _finite(pose):
+    if not all(map(math.isfinite, pose.tolist())):
         return PoseQuantities(pose, False, None, None, None, None, f"pose not finite: {pose.tolist()}")
     try:
-        with np.errstate(all="ignore"):
-            # the inverse kinematics, joint angles and leg distances from one leg computation
-            lengths, uj, sj, dist = safety_quantities(geom, pose)
+        # the inverse kinematics, joint angles and leg distances from one leg computation.
+        # No np.errstate around it (a context manager every control step): for a finite
+        # pose its numpy part, p + R P_i - B_i with the geometry's finite joints, can neither
+        # overflow nor be invalid, and the rest is on Python floats, which numpy's error
+        # state does not reach (a zero division raises, caught below)
+        values = safety_quantities_lists(geom, pose)
     except (KinematicsError, FloatingPointError, ArithmeticError) as exc:
         return PoseQuantities(pose, False, None, None, None, None, f"kinematics failed: {exc}")
-    if not _finite(lengths, uj, sj, dist):
+    if not all(all(map(math.isfinite, v)) for v in values):
         return PoseQuantities(pose, False, None, None, None, None, "kinematics not finite")
+    # read-only arrays of their own: the controller hands them on without a copy
+    lengths, uj, sj, dist = (_frozen(v) for v in values)
     return PoseQuantities(pose, True, lengths, uj, sj, dist)
 
 

@@ -93,6 +93,7 @@ __all__ = [
     "adjacent_leg_distances",
     "segment_distances",
     "safety_quantities",
+    "safety_quantities_lists",
 ]
 
 
@@ -811,9 +812,15 @@ def safety_quantities(geom: PlatformGeometry, pose) -> tuple[np.ndarray, np.ndar
     lengths, universal, spherical, adjacent : ndarray, (6,)
         m, rad, rad, m.
     """
+    return tuple(np.array(v) for v in safety_quantities_lists(geom, pose))
+
+
+def safety_quantities_lists(geom: PlatformGeometry, pose) -> tuple[list, list, list, list]:
+    """:func:`safety_quantities` as four lists of 6 floats (the controller checks them on
+    floats before it builds its arrays)."""
     R, _, l = _legs(geom, pose)
     legs = l.tolist()       # the rest on floats, see _joint_angles_of
     L = _lengths_of(legs)
     uj, sj = _joint_angles_of(R, legs, L)
     dist = _adjacent_distances_of(geom.base_joints.tolist(), legs)
-    return np.array(L), np.array(uj), np.array(sj), np.array(dist)
+    return L, uj, sj, dist
