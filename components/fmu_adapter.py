@@ -120,6 +120,11 @@ def forget_repeated_path(folder: str | None) -> None:
             sys.path.remove(folder)
 
 
+#: Distinct lists of value references whose place in ``_x`` an instance remembers (a master
+#: uses a handful; initialization by hand may use one per variable)
+_WHERE_CACHE = 256
+
+
 class VesAdapter:
     """Base class of every VES FMU adapter, independent of the FMI version.
 
@@ -156,6 +161,12 @@ class VesAdapter:
                 self._x[i] = float(v.start)
         self._in_init = False
         self._needs_init = True
+        # where in ``_x`` each list of value references the master gets or sets lives (a
+        # slice for a contiguous run, an index array otherwise), found at its first call:
+        # a master passes the same lists at every step, and numpy turning a Python list
+        # of indices into an index array cost more than the values' copy (2 us per call)
+        self._get_where: dict[tuple, object] = {}
+        self._set_where: dict[tuple, object] = {}
 
     # -- access for adapters ---------------------------------------------------------------
     def vec(self, name: str, n: int) -> np.ndarray:
@@ -203,7 +214,8 @@ class VesAdapter:
         self._in_init = False
 
     def do_step(self, current_time, step_size):
-        self._ensure_initialized()
+        if self._needs_init:                # _ensure_initialized, without a call per step
+            self._ensure_initialized()
         self.advance(current_time, step_size)
         self._x[-1] = current_time + step_size
         return True
@@ -214,17 +226,39 @@ class VesAdapter:
             self._needs_init = False
 
     # -- typed value access shared by both FMI versions --------------------------------------
+    def _where(self, vrs) -> object:
+        """``_x``'s index of a list of value references: a slice when they are one ascending
+        run inside the table (the usual case: vector variables, connected in order), else
+        an index array (numpy's rules for any other list, as before caching)."""
+        n = len(vrs)
+        if n and 0 <= vrs[0] and vrs[-1] < len(self._x) and list(vrs) == list(range(vrs[0], vrs[0] + n)):
+            return slice(vrs[0], vrs[0] + n)
+        return np.array(vrs, dtype=np.intp)
+
     def _get_numbers(self, vrs):
         if self._in_init:
             self._ensure_initialized()
-        return self._x[vrs]
+        key = tuple(vrs)
+        where = self._get_where.get(key)
+        if where is None:
+            where = self._where(key)
+            if len(self._get_where) < _WHERE_CACHE:
+                self._get_where[key] = where
+        return self._x[where]
 
     def _set_numbers(self, vrs, values, kind: str) -> None:
-        for vr in vrs:
-            if self._kind[vr] != kind:
-                name = type(self).VARIABLES[vr].name if vr < len(type(self).VARIABLES) else "time"
-                raise TypeError(f"variable '{name}' (valueReference {vr}) is {self._kind[vr]}, not {kind}")
-        self._x[vrs] = [float(v) for v in values]
+        # the kinds are checked once per list of value references and kind
+        key = (kind, *vrs)
+        where = self._set_where.get(key)
+        if where is None:
+            for vr in vrs:
+                if self._kind[vr] != kind:
+                    name = type(self).VARIABLES[vr].name if vr < len(type(self).VARIABLES) else "time"
+                    raise TypeError(f"variable '{name}' (valueReference {vr}) is {self._kind[vr]}, not {kind}")
+            where = self._where(key[1:])
+            if len(self._set_where) < _WHERE_CACHE:
+                self._set_where[key] = where
+        self._x[where] = [float(v) for v in values] if kind != "real" else values
         if self._in_init:
             self._needs_init = True
 
