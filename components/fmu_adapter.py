@@ -276,6 +276,15 @@ class VesAdapter:
             self._needs_init = True
 
 
+def _getter(fields: list[str]):
+    """The values of these fields of an object, as a tuple (also of one field or none)."""
+    if not fields:
+        return lambda o: ()
+    get = operator.attrgetter(*fields)
+    # attrgetter of one name returns the value itself, not a 1-tuple
+    return get if len(fields) > 1 else (lambda o: (get(o),))
+
+
 #: Value of a :attr:`CoreAdapter.INPUT_MAP` entry: the field receives the step's start time
 #: t (0 at initialization), not an FMI variable.
 START_TIME = "<start time>"
@@ -319,15 +328,36 @@ class CoreAdapter(VesAdapter):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self._input_plan = [(field, self._slot(name)) for field, name in self.INPUT_MAP.items()]
+        # one reader per input field, made once (``_x`` and ``_s`` are never rebound, so a
+        # view of a vector stays its variables); None: the field takes the step's start time
+        self._readers = [None if slot is None else self._reader(*slot) for _, slot in self._input_plan]
         # a NamedTuple whose fields the map names in order is built positionally (cheaper)
         self._positional = tuple(self.INPUT_MAP) == tuple(getattr(self.INPUTS, "_fields", ()))
         self._output_plan = [(field, self._slot(name)) for field, name in self.OUTPUT_MAP.items()]
-        fields = tuple(self.OUTPUT_MAP)
-        getter = operator.attrgetter(*fields) if fields else (lambda o: ())
-        # attrgetter of one name returns the value itself, not a 1-tuple
-        self._output_values = getter if len(fields) != 1 else (lambda o: (getter(o),))
-        self._out_slices = None
+        # vector and scalar outputs apart: a vector is written through a view of its
+        # variables, a scalar as a float; no test of which is which per value and step
+        vectors = [(f, slot) for f, slot in self._output_plan if slot[1] is not None]
+        scalars = [(f, slot) for f, slot in self._output_plan if slot[1] is None]
+        self._vector_plan = [slot for _, slot in vectors]
+        self._vector_values = _getter([f for f, _ in vectors])
+        self._scalar_slots = [i for _, (i, _, _) in scalars]
+        self._scalar_values = _getter([f for f, _ in scalars])
+        self._out_views = None
         self._steps = 0
+
+    def _reader(self, i: int, n: int | None, kind: str):
+        """A call without arguments that reads an input variable as the core gets it."""
+        x = self._x
+        if n is not None:
+            return x[i:i + n].copy               # a copy: the core may keep its inputs
+        if kind == "string":
+            s = self._s
+            return lambda: s[i]
+        if kind == "boolean":
+            return lambda: bool(x[i])
+        if kind == "integer":
+            return lambda: int(round(x[i]))
+        return lambda: float(x[i])
 
     def _slot(self, name: str):
         """(first value reference, length or None for a scalar, kind) of a variable."""
@@ -359,23 +389,7 @@ class CoreAdapter(VesAdapter):
     # -- variable mapping --------------------------------------------------------------------
     def inputs(self, t: float):
         """The core's inputs from the input variables; ``t`` the step's start time, s."""
-        x = self._x
-        values = []
-        for _, slot in self._input_plan:
-            if slot is None:
-                values.append(t)
-                continue
-            i, n, kind = slot
-            if n is not None:
-                values.append(x[i:i + n].copy())
-            elif kind == "string":
-                values.append(self._s[i])
-            elif kind == "boolean":
-                values.append(bool(x[i]))
-            elif kind == "integer":
-                values.append(int(round(x[i])))
-            else:
-                values.append(float(x[i]))
+        values = [t if read is None else read() for read in self._readers]
         if self._positional:
             return self.INPUTS(*values)
         return self.INPUTS(**{field: v for (field, _), v in zip(self._input_plan, values)})
@@ -383,29 +397,25 @@ class CoreAdapter(VesAdapter):
     def publish(self, outputs) -> None:
         """Write the core's outputs to the output variables.
 
-        The slices are fixed by the first outputs after (re)initialization: a core's
+        The views are fixed by the first outputs after (re)initialization: a core's
         output lengths are fixed by its parameters, and the unused tail of a longer
         vector variable is zeroed then, once.
         """
-        values = self._output_values(outputs)
-        if self._out_slices is None:
-            self._out_slices = self._slices_of(values)
-        x = self._x
-        for v, where in zip(values, self._out_slices):
-            if where.__class__ is int:
-                x[where] = float(v)
-            else:
-                x[where] = v
+        if self._out_views is None:
+            self._out_views = self._views_of(self._vector_values(outputs))
+        for view, v in zip(self._out_views, self._vector_values(outputs)):
+            view[...] = v
+        if self._scalar_slots:
+            x = self._x
+            for i, v in zip(self._scalar_slots, self._scalar_values(outputs)):
+                x[i] = float(v)
 
-    def _slices_of(self, values) -> list:
+    def _views_of(self, values) -> list:
         out = []
-        for v, (_, (i, n, _)) in zip(values, self._output_plan):
-            if n is None:
-                out.append(i)
-                continue
+        for v, (i, n, _) in zip(values, self._vector_plan):
             k = len(v)
             self._x[i + k:i + n] = 0.0
-            out.append(slice(i, i + k))
+            out.append(self._x[i:i + k])
         return out
 
     # -- lifecycle ---------------------------------------------------------------------------
@@ -414,7 +424,7 @@ class CoreAdapter(VesAdapter):
         self.params = self.parameters(self.period_s)
         self.state, self.last_outputs = self.CORE.initial_state(self.params, self.inputs(0.0))
         self._steps = 0
-        self._out_slices = None             # new parameters may have other output lengths
+        self._out_views = None              # new parameters may have other output lengths
         self.publish(self.last_outputs)
 
     def advance(self, t: float, h: float) -> None:
@@ -422,7 +432,7 @@ class CoreAdapter(VesAdapter):
             self.period_s = h
             self.params = self.parameters(h)
             self.state, _ = self.CORE.initial_state(self.params, self.inputs(t))
-            self._out_slices = None
+            self._out_views = None
         self.state, self.last_outputs = self.CORE.step(self.params, self.state, self.inputs(t), h)
         self._steps += 1
         self.publish(self.last_outputs)
