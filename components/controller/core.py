@@ -769,30 +769,15 @@ def step(params: ControllerParams, state: ControllerState, inputs: ControllerInp
         common["felt_filter"] = read_only(params.platform_response.A @ state.felt_filter
                                           + params.platform_response.B * state.command_twist_dot)
     if res.ok:
-        # built field by field rather than through dataclasses.replace (every control step):
-        # the command and the step's results new, the rest carried from state (every field
-        # of ControllerState named: a field added there must be added here)
-        new = ControllerState(
-            n=n1,
+        new = replace(
+            state,
             leg_command=freeze(legs.leg_commands(geom, q.leg_lengths_m, params.round_commands)),
             command_lengths_m=shared_read_only(q.leg_lengths_m),
             command_pose=shared_read_only(sample.pose),
             command_twist=shared_read_only(sample.twist),
             command_twist_dot=shared_read_only(sample.twist_dot),
-            previous_measured_lengths_m=measured,
-            tripped=state.tripped,
-            code=state.code,
-            tripped_codes=state.tripped_codes,
-            details=state.details,
             model=model,
-            calibration=common.get("calibration", state.calibration),
-            wrench_measured_S=common.get("wrench_measured_S", state.wrench_measured_S),
-            wrench_measured=common.get("wrench_measured", state.wrench_measured),
-            wrench_gravity=common.get("wrench_gravity", state.wrench_gravity),
-            wrench_dynamic=common.get("wrench_dynamic", state.wrench_dynamic),
-            felt_filter=common.get("felt_filter", state.felt_filter),
-            admittance=common.get("admittance", state.admittance),
-            admittance_q=common.get("admittance_q", state.admittance_q),
+            **common,
         )
     else:
         # Hold: the last safe command stays, the motion stops, the model freezes.
