@@ -52,7 +52,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..frames import rotate_wrench_tuple, shift_wrench_tuple
+from ..frames import rotate_wrench_tuple, rotation_xyz_rows, shift_wrench_tuple
 from ..stewart.mounting import Mounting, load_mounting
 from ..vec3 import as_tuple, as_tuple33
 from .dynamics import STANDARD_GRAVITY, gravity_wrench, newton_euler_floats
@@ -354,13 +354,8 @@ def _outputs(params: RobotParams, t: float, platform_pose, twist, twist_dot, cac
     _, _, _, ox, oy, oz = _vec6("twist", twist)
     lx, ly, lz, ex, ey, ez = _vec6("twist_dot", twist_dot)
     mplate, (cpx, cpy, cpz), Iplate, (rfx, rfy, rfz), r_fs, r_cs, R_SP = params._plates
-    # R = Rz(gamma) Ry(beta) Rx(alpha): {P} -> {I} (frames.rotation_xyz)
-    ca, sa = math.cos(al), math.sin(al)
-    cb, sb = math.cos(be), math.sin(be)
-    cg, sg = math.cos(ga), math.sin(ga)
-    R00, R01, R02 = cg * cb, cg * sb * sa - sg * ca, cg * sb * ca + sg * sa
-    R10, R11, R12 = sg * cb, sg * sb * sa + cg * ca, sg * sb * ca - cg * sa
-    R20, R21, R22 = -sb, cb * sa, cb * ca
+    # R = Rz(gamma) Ry(beta) Rx(alpha): {P} -> {I}
+    (R00, R01, R02), (R10, R11, R12), (R20, R21, R22) = rotation_xyz_rows((al, be, ga))
     # Everything in {P} axes (= {F} axes): R^T v.
     w = (R00 * ox + R10 * oy + R20 * oz, R01 * ox + R11 * oy + R21 * oz, R02 * ox + R12 * oy + R22 * oz)
     dw = (R00 * ex + R10 * ey + R20 * ez, R01 * ex + R11 * ey + R21 * ez, R02 * ex + R12 * ey + R22 * ez)
