@@ -140,15 +140,21 @@ class WatchdogTimeout(SimulationError):
     ``function`` is the FMI call, ``limit`` the limit in s. ``abandoned`` tells how the
     call was ended: False when the instance was hosted in a process of its own
     (``isolate``) and that process was killed, so the run ended cleanly; True when it ran
-    in the master's process, where a call stuck in native code cannot be interrupted
-    (:mod:`master.watchdog`)."""
+    in the master's process (:mod:`master.watchdog`), where ``stuck`` tells a call stuck in
+    native code, which cannot be interrupted, from one the watchdog's signal interrupted."""
 
-    def __init__(self, instance: str, function: str, limit: float, time: float | None, abandoned: bool):
+    def __init__(self, instance: str, function: str, limit: float, time: float | None, abandoned: bool,
+                 stuck: bool = False):
         self.function = function
         self.limit = limit
         self.abandoned = abandoned
-        fate = ("the call was interrupted in the master's process" if abandoned
-                else "the process hosting the instance was killed")
+        if not abandoned:
+            fate = "the process hosting the instance was killed"
+        elif stuck:
+            fate = ("it is stuck in native code, which cannot be interrupted in the master's process "
+                    "(isolate = true hosts it in a process of its own)")
+        else:
+            fate = "the call was interrupted in the master's process"
         super().__init__(instance, f"{function} did not return within {limit:g} s (watchdog); {fate}", time)
 
 

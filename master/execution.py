@@ -39,11 +39,10 @@ import numpy as np
 
 from .algorithms import ALGORITHMS
 from .errors import InitializationError, SimulationError, StopConditionMet, WatchdogTimeout
-from .fmi import FmuInstance, Port, Variable
+from .fmi import FmuInstance, Port, Variable, fmi_function
 from .interrupts import Interrupted, SignalFlag
 from .names import Ref
 from .observers import Progress, Recorder, StopConditions
-from .proxy import ProxyInstance, ProxyPort
 from .scenario import Scenario
 from .timebase import TimeGrid
 from .watchdog import Watch, WatchdogInterrupt
@@ -316,6 +315,7 @@ class Execution:
         sc = self.scenario
         for name, spec in sc.instances.items():
             if spec.isolate:
+                from .proxy import ProxyInstance   # not at import: python -m master.proxy runs it
                 inst = ProxyInstance(spec.fmu, name, watchdog=sc.watchdog)
             else:
                 inst = FmuInstance(spec.fmu, name)
@@ -480,16 +480,18 @@ class Execution:
             return outcome
 
     # -- the watchdog (:mod:`.watchdog`) -------------------------------------------------------
-    _FUNCTIONS = {"step": "DoStep", "do_step": "DoStep", "step3": "DoStep", "read": "Get*", "get": "Get*",
-                  "inputs_from_published": "Set*", "inputs_from_newest": "Set*", "put": "Set*", "set": "Set*",
-                  "write": "Set*", "instantiate": "Instantiate", "enter_initialization": "EnterInitializationMode",
-                  "exit_initialization": "ExitInitializationMode", "close": "Terminate/FreeInstance"}
+    #: the lifecycle step (:data:`.fmi.FUNCTIONS`) of each method a stuck call can be in
+    _STEPS = {"step": "step", "do_step": "step", "step3": "step", "read": "get", "get": "get",
+              "inputs_from_published": "set", "inputs_from_newest": "set", "put": "set", "set": "set",
+              "write": "set", "instantiate": "instantiate", "enter_initialization": "enter",
+              "exit_initialization": "exit", "close": "close"}
 
     def _locate_call(self, frame) -> tuple | None:
         """(instance, FMI function, tick) of the call the run thread's stack ``frame`` is in:
         the innermost frame of an FMU instance, port or slot names the function, a slot's
         frame the tick. None while the thread waits for an instance hosted apart: its
         proxy bounds that call itself (and kills the process)."""
+        from .proxy import ProxyInstance, ProxyPort
         instance = function = tick = None
         while frame is not None:
             owner = frame.f_locals.get("self")
@@ -499,27 +501,23 @@ class Execution:
                 if isinstance(owner, Port) else owner.fmu if isinstance(owner, _Slot) else None
             if inst is not None:
                 instance = instance or inst.name
-                if function is None and frame.f_code.co_name in self._FUNCTIONS:
-                    prefix = "fmi2" if inst.fmu.fmi_version == "2.0" else "fmi3"
-                    function = prefix + self._FUNCTIONS[frame.f_code.co_name]
+                if function is None and frame.f_code.co_name in self._STEPS:
+                    function = fmi_function(inst.fmu, self._STEPS[frame.f_code.co_name])
                 if isinstance(owner, _Slot):
                     tick = frame.f_locals.get("k")
                     break
             frame = frame.f_back
         return (instance or "?", function or "an FMU call", tick)
 
-    def _timeout(self, fired: tuple) -> WatchdogTimeout:
+    def _timeout(self, fired: tuple, stuck: bool = False) -> WatchdogTimeout:
         instance, function, tick = fired
         t = self.grid.time(tick) if isinstance(tick, int) and tick >= 0 else float(self.scenario.start)
-        return WatchdogTimeout(instance, function, self.scenario.watchdog, t, abandoned=True)
+        return WatchdogTimeout(instance, function, self.scenario.watchdog, t, abandoned=True, stuck=stuck)
 
     def _stuck(self, fired: tuple) -> None:
         """Stage 2: the call ignored the signal (native code). Runs in the monitor's thread,
         while the run's thread is blocked inside the FMU (so not in the recorder)."""
-        error = self._timeout(fired)
-        error.args = (str(error).replace("the call was interrupted in the master's process",
-                                         "it is stuck in native code, which cannot be interrupted in the "
-                                         "master's process (isolate = true hosts it in a process of its own)"),)
+        error = self._timeout(fired, stuck=True)
         if self._recorder is not None:
             self._recorder.flush()
         if self.on_stuck is not None:

@@ -175,6 +175,18 @@ def _remove_extractions() -> None:
         shutil.rmtree(folder, ignore_errors=True)
 
 
+#: The FMI functions behind each step of an instance's life, by the name this package
+#: gives the step (without the fmi2/fmi3 prefix), as error messages name them.
+FUNCTIONS = {"instantiate": "Instantiate", "set": "Set*", "get": "Get*", "enter": "EnterInitializationMode",
+             "exit": "ExitInitializationMode", "step": "DoStep", "close": "Terminate/FreeInstance"}
+
+
+def fmi_function(fmu: "FmuFile", what: str) -> str:
+    """The FMI function(s) of the step ``what`` (a key of :data:`FUNCTIONS`) for ``fmu``'s
+    version, e.g. ``fmi2DoStep``."""
+    return ("fmi2" if fmu.fmi_version == "2.0" else "fmi3") + FUNCTIONS[what]
+
+
 class FmuInstance:
     """One instantiated co-simulation slave. All calls raise ``SimulationError`` on failure."""
 

@@ -35,7 +35,7 @@ from multiprocessing.connection import Connection
 from pathlib import Path
 
 from .errors import SimulationError, WatchdogTimeout
-from .fmi import _C_TYPES, FmuFile, FmuInstance, Variable
+from .fmi import FmuFile, FmuInstance, Port, Variable, fmi_function
 
 #: the folder the ``master`` package is imported from: the child imports the same one
 _PACKAGE_ROOT = str(Path(__file__).resolve().parents[1])
@@ -224,20 +224,20 @@ class ProxyInstance:
             parent.recv()       # ("ok", None, []): the FMU is loaded
         except EOFError:
             self._ended("loading the FMU", None)
-        self._call(("instantiate",), _function(self, "instantiate"), None)
+        self._call(("instantiate",), fmi_function(self.fmu, "instantiate"), None)
 
     def enter_initialization(self, start: float, stop: float) -> None:
-        self._call(("enter", start, stop), _function(self, "enter"), start)
+        self._call(("enter", start, stop), fmi_function(self.fmu, "enter"), start)
         self.time = start
 
     def exit_initialization(self) -> None:
-        self._call(("exit",), _function(self, "exit"), self.time)
+        self._call(("exit",), fmi_function(self.fmu, "exit"), self.time)
 
     def close(self) -> None:
         """End the instance and its process on any path (killed if it does not end)."""
         if self._conn is not None:
             try:
-                self._call(("close",), _function(self, "close"), self.time, CLOSE_TIMEOUT_S)
+                self._call(("close",), fmi_function(self.fmu, "close"), self.time, CLOSE_TIMEOUT_S)
             except SimulationError as exc:
                 self._log.warning("[%s] %s", self.name, exc)
             else:
@@ -257,11 +257,11 @@ class ProxyInstance:
 
     def set(self, variables: list[Variable], values: list) -> None:
         self._call(("set", [v.name for v in variables], list(values), self._take_pending()),
-                   _function(self, "set"), self.time)
+                   fmi_function(self.fmu, "set"), self.time)
         self._fresh = False
 
     def stepper(self):
-        outputs, function = self._outputs, _function(self, "step")
+        outputs, function = self._outputs, fmi_function(self.fmu, "step")
 
         def step(t: float, h: float) -> None:
             values = self._call(("step", t, h, self._take_pending()), function, t)
@@ -276,32 +276,17 @@ class ProxyInstance:
         return pending
 
 
-def _function(inst, what: str) -> str:
-    prefix = "fmi2" if inst.fmu.fmi_version == "2.0" else "fmi3"
-    return {"instantiate": f"{prefix}Instantiate", "set": f"{prefix}Set*",
-            "enter": f"{prefix}EnterInitializationMode", "exit": f"{prefix}ExitInitializationMode",
-            "step": f"{prefix}DoStep", "close": f"{prefix}Terminate/{prefix}FreeInstance",
-            "get": f"{prefix}Get*"}[what]
-
-
-class ProxyPort:
-    """A :class:`.fmi.Port` look-alike: the same buffer types, filled from the child."""
+class ProxyPort(Port):
+    """A :class:`.fmi.Port` whose values travel to and from the child: the same buffers
+    (and ``read``/``write``), with ``put`` and ``get`` going through the proxy."""
 
     def __init__(self, inst: ProxyInstance, index: int, variables: list[Variable]):
-        self.inst = inst
+        super().__init__(inst, variables)
         self.index = index
-        self.variables = list(variables)
-        self.n = len(self.variables)
-        self.kind = self.variables[0].kind
-        ctype_and_name = _C_TYPES[inst.fmu.fmi_version].get(self.variables[0].type)
-        self.native = ctype_and_name is not None
-        if self.native:
-            self.ctype = ctype_and_name[0]
-            self.values = (self.ctype * self.n)()
-        else:
-            self.ctype = None
-            self.values = [""] * self.n
         self._cached: list | None = None
+
+    def bind(self) -> None:
+        """Nothing to look up: the child's port holds the function pointers."""
 
     def cache(self, values: list) -> None:
         self._cached = values
@@ -316,23 +301,12 @@ class ProxyPort:
         if inst._fresh and self._cached is not None and not inst._pending:
             values = self._cached
         else:
-            values = inst._call(("get", self.index, inst._take_pending()), _function(inst, "get"), inst.time)
+            values = inst._call(("get", self.index, inst._take_pending()), fmi_function(inst.fmu, "get"),
+                                inst.time)
         if self.native:
             self.values[:] = values
         else:
             self.values = list(values)
-
-    def read(self) -> list:
-        self.get()
-        return list(self.values) if not self.native else [float(v) for v in self.values]
-
-    def write(self, values) -> None:
-        if self.native:
-            conv = {"boolean": bool, "integer": int}.get(self.kind, float)
-            self.values[:] = [conv(v) for v in values]
-        else:
-            self.values = [str(v) for v in values]
-        self.put()
 
 
 if __name__ == "__main__":      # the child: python -m master.proxy FD FMU NAME LEVEL

@@ -123,3 +123,11 @@ def test_a_hosted_instances_log_messages_reach_the_masters_logger(write_scenario
     with caplog.at_level("DEBUG", logger="ves.fmu.a"), pytest.raises(SimulationError):
         master.simulate(path)
     assert any(r.name == "ves.fmu.a" and "probe failure requested" in r.getMessage() for r in caplog.records)
+
+
+def test_a_clean_isolated_run_prints_nothing_on_stderr(write_scenario, tmp_path):
+    """The child interpreter adds no noise of its own (no runpy warning, no log lines)."""
+    path = _scenario(write_scenario, isolate=True)
+    run = subprocess.run([sys.executable, "-m", "ves_cosim.cli", "run", str(path), "--out", str(tmp_path / "o"), "-q"],
+                         capture_output=True, text=True, timeout=120, cwd=ROOT)
+    assert run.returncode == 0 and run.stderr == "", run.stderr
