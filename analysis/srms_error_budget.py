@@ -212,20 +212,10 @@ def apply(data: dict, variant: str, folder: Path) -> dict:
     return d
 
 
-def _absolute_paths(value, base: Path):
-    if isinstance(value, dict):
-        if set(value) == {"path"} and isinstance(value["path"], str):
-            p = Path(value["path"]).expanduser()
-            return {"path": str(p if p.is_absolute() else (base / p).resolve())}
-        return {k: _absolute_paths(v, base) for k, v in value.items()}
-    if isinstance(value, list):
-        return [_absolute_paths(v, base) for v in value]
-    return value
-
-
 def scenario_data(case: str) -> dict:
     path = SCENARIO_DIR / f"srms_{case}_ves.toml"
-    return _absolute_paths(tomllib.loads(path.read_text(encoding="utf-8")), path.parent)
+    from master.ssp.scenario_text import absolute_references
+    return absolute_references(tomllib.loads(path.read_text(encoding="utf-8")), path.parent)
 
 
 def write_variant(case: str, variant: str, folder: Path) -> Path:

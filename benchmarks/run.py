@@ -32,8 +32,6 @@ from __future__ import annotations
 import argparse
 import cProfile
 import io
-import json
-import math
 import os
 import platform
 import pstats
@@ -117,86 +115,17 @@ def master_api():
 
 # -- scenario variants: TOML data in, TOML file out ------------------------------------------
 
-def _toml_key(key: str) -> str:
-    bare = key and all(ch.isalnum() or ch in "-_" for ch in key)
-    return key if bare else json.dumps(key)
-
-
-def _toml_value(v) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, float):
-        return repr(v) if math.isfinite(v) else ("nan" if math.isnan(v) else ("inf" if v > 0 else "-inf"))
-    if isinstance(v, str):
-        return json.dumps(v)   # a JSON string (\uXXXX for non-ASCII) is a TOML basic string
-    if isinstance(v, list):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
-    if isinstance(v, dict):
-        return "{ " + ", ".join(f"{_toml_key(k)} = {_toml_value(x)}" for k, x in v.items()) + " }"
-    raise TypeError(f"cannot write {type(v).__name__} {v!r} as TOML")
-
-
-def _is_table(v) -> bool:
-    return isinstance(v, dict)
-
-
-def _is_table_array(v) -> bool:
-    return isinstance(v, list) and bool(v) and all(isinstance(x, dict) for x in v)
-
-
-def toml_dumps(data: dict) -> str:
-    """TOML text of ``data`` (the subset scenarios use: tables, arrays of tables, strings,
-    numbers, Booleans, arrays, inline tables). The caller checks the round trip."""
-    lines: list[str] = []
-
-    def table(path: list[str], t: dict) -> None:
-        scalars = {k: v for k, v in t.items() if not _is_table(v) and not _is_table_array(v)}
-        if path and (scalars or not t):
-            lines.append("[" + ".".join(_toml_key(p) for p in path) + "]")
-        for k, v in scalars.items():
-            lines.append(f"{_toml_key(k)} = {_toml_value(v)}")
-        if scalars:
-            lines.append("")
-        for k, v in t.items():
-            if _is_table(v):
-                table(path + [k], v)
-            elif _is_table_array(v):
-                for item in v:
-                    lines.append("[[" + ".".join(_toml_key(p) for p in path + [k]) + "]]")
-                    for ik, iv in item.items():
-                        if _is_table(iv) or _is_table_array(iv):
-                            raise TypeError(f"nested table {k}.{ik} in an array of tables is not supported")
-                        lines.append(f"{_toml_key(ik)} = {_toml_value(iv)}")
-                    lines.append("")
-
-    table([], data)
-    return "\n".join(lines)
-
-
 def write_scenario(data: dict, path: Path, base_dir: Path) -> Path:
     """Write scenario ``data`` (as read from a file in ``base_dir``) to ``path``, with
     every relative file reference (an instance's ``fmu``, a ``{ path = ... }`` parameter)
     made absolute against ``base_dir``; refuses to write anything the TOML does not read
     back identically."""
-    def absolute(v):
-        if isinstance(v, dict):
-            if set(v) == {"path"} and isinstance(v["path"], str):   # a file parameter, anywhere
-                return {"path": str((base_dir / v["path"]).resolve())}
-            return {k: absolute(x) for k, x in v.items()}
-        if isinstance(v, list):
-            return [absolute(x) for x in v]
-        return v
-
-    data = absolute(data)
-    for inst in data.get("instances", {}).values():
-        if isinstance(inst, dict) and isinstance(inst.get("fmu"), str):
-            inst["fmu"] = str((base_dir / inst["fmu"]).resolve())
-    text = toml_dumps(data)
+    from master.ssp.scenario_text import absolute_references, toml_text
+    data = absolute_references(data, base_dir)
+    text = toml_text(data)
     if tomllib.loads(text) != data:
         raise RuntimeError(f"writing the scenario variant {path.name}: the TOML written does not read back "
-                           "as the data (toml_dumps cannot write something in it)")
+                           "as the data (toml_text cannot write something in it)")
     path.write_text(f"# benchmark variant written by benchmarks/run.py\n{text}", encoding="utf-8")
     return path
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import re
+from pathlib import Path
 
 def _toml_key(key: str) -> str:
     return key if re.fullmatch(r"[A-Za-z0-9_-]+", key) else json.dumps(key)
@@ -25,6 +26,8 @@ def _toml_value(value) -> str:
         return json.dumps(value)
     if isinstance(value, list):
         return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    if isinstance(value, dict):       # an inline table (a { path = ... } in an array of tables)
+        return "{ " + ", ".join(f"{_toml_key(k)} = {_toml_value(v)}" for k, v in value.items()) + " }"
     raise TypeError(f"cannot write {value!r} as TOML")
 
 
@@ -52,3 +55,23 @@ def toml_text(data: dict) -> str:
 
     table("", data)
     return "\n".join(lines).lstrip("\n") + "\n"
+
+
+def absolute_references(data: dict, base_dir: Path) -> dict:
+    """Scenario ``data`` read from a file in ``base_dir`` with every relative file
+    reference (an instance's ``fmu``, a ``{ path = ... }`` value anywhere) made absolute as
+    the loader resolves it, so the data can be written to a file in another folder."""
+    def absolute(v):
+        if isinstance(v, dict):
+            if set(v) == {"path"} and isinstance(v["path"], str):
+                return {"path": str((base_dir / Path(v["path"]).expanduser()).resolve())}
+            return {k: absolute(x) for k, x in v.items()}
+        if isinstance(v, list):
+            return [absolute(x) for x in v]
+        return v
+
+    data = absolute(data)
+    for inst in data.get("instances", {}).values():
+        if isinstance(inst, dict) and isinstance(inst.get("fmu"), str):
+            inst["fmu"] = str((base_dir / inst["fmu"]).resolve())
+    return data
