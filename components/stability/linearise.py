@@ -18,7 +18,8 @@ functions the cores call, so the linear model cannot drift from them:
 * :func:`compensation_jacobian`: the plates' and the robot's inertial wrench the
   controller adds back under the estimated felt acceleration
   (:mod:`..controller.emulation`);
-* :func:`pose_accel_to_twist_dot`: E(pose) of the command's twist derivative.
+* :func:`pose_rates_to_twist`, :func:`pose_accel_to_twist_dot`: E(pose) of the command's
+  twist and twist derivative.
 
 Central differences: the maps are polynomial or trigonometric of the deviation with
 derivatives of the order of the wrenches (10^3-10^4 N per rad), so a step of 1e-6 leaves
@@ -37,7 +38,7 @@ from ..robot.core import outputs_at
 from ..stewart.kinematics import inverse_jacobian, inverse_kinematics
 
 __all__ = ["jacobian", "stewart_jacobians", "robot_wrench_jacobians", "controller_wrench_jacobians",
-           "compensation_jacobian", "pose_accel_to_twist_dot"]
+           "compensation_jacobian", "pose_rates_to_twist", "pose_accel_to_twist_dot"]
 
 ANGLE_STEP = 1e-6     # rad, m: see the module doc
 
@@ -112,6 +113,12 @@ def compensation_jacobian(controller_params, q, pose) -> np.ndarray:
         body = robot_rigid_body(p.gravity.robot, q, p.gravity.mounting.flange_origin_P)
         K = K + jacobian(lambda a: robot_compensation(body, pose, a), zero, 1.0)
     return K
+
+
+def pose_rates_to_twist(pose) -> np.ndarray:
+    """(6, 6): the twist of pose rates (:func:`..frames.twist_from_pose_rates`, linear in them)."""
+    pose = np.asarray(pose, dtype=float)
+    return jacobian(lambda r: frames.twist_from_pose_rates(pose, r), np.zeros(6), 1.0)
 
 
 def pose_accel_to_twist_dot(pose) -> np.ndarray:

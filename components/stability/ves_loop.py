@@ -32,14 +32,19 @@ the controller's wrench processing. So the chain is lifted over one control peri
 (products of its tick maps, a few dozen states), and the loop is assembled at the control
 rate:
 
-    xi'   = (Phi_j (x) I) xi + (Psi_j (x) J_pose) pose        (legs -> robot -> sensor)
-    W     = sum_x T P G_x J_x^-1 (Z_x (x) I) xi + L_g pose + K_f (C_f (x) I) F
+    xi'   = (Phi_j (x) I) xi + (Psi_j (x) I) c,   c = J_pose pose [+ a1 J_twist tw + a2 g]   (legs -> robot -> sensor)
+    W     = sum_x T P G_x J_x^-1 (Z_x (x) I) xi + L_g pose [or L_g (C_p (x) I) p] + K_f (C_f (x) I) F
     s'    = phi s + Gamma W;  pose' = Cx s';  td' = E (Ca s' + Da W);  F' = A_f F + B_f td
+    [tw'  = E Cv s';  g' = alpha g + (1 - alpha) J_twist td';  p' = A_p p + B_p pose]
 
 (T, L_g: :func:`.linearise.controller_wrench_jacobians`; P = C_proc S_proc, the controller's
 sensor matrix against the sensor's; K_f, F, td: the compensations' estimate of the felt
-acceleration, :mod:`..controller.emulation`). The monodromy is the product of the
-period's lifted maps L_j (the chain's phase at the start of control period j differs).
+acceleration, :mod:`..controller.emulation`; in brackets the lead and the predicted pose:
+c the legs' commands pre-shaped by the command's leg rates J_twist tw and the low-passed leg
+accelerations g, with the coefficients a1, a2 of the analysed valve direction's loop gain,
+:mod:`..controller.lead`, and p the prediction's filter whose output the controller rotates
+the wrenches with). The monodromy is the product of the period's lifted maps L_j (the
+chain's phase at the start of control period j differs).
 
 **Scale.** ``scale`` multiplies the mass properties of everything above the load cells (the
 robot and the plates: their inertia and weight in the robot's wrench, in the controller's
@@ -60,6 +65,7 @@ from scipy.optimize import brentq
 from ..actuators.servo import ServoParams
 from ..controller import admittance as adm
 from ..controller.core import ControllerParams
+from ..controller import lead as ld
 from ..controller.emulation import augmented_modal_mass, robot_rigid_body
 from ..robot.core import RobotParams, outputs_at
 from ..manipulator.trajectory import evaluate_floats
@@ -166,6 +172,8 @@ class LinearLoop:
     pose_to_legs: np.ndarray = field(repr=False)     #: J_pose
     admittance: object = field(repr=False)           #: AdmittanceParams in use
     E: np.ndarray = field(repr=False)
+    lead: tuple | None = field(default=None, repr=False)   #: (a1, a2, J_twist, E_rates) with the lead
+    pose_rest: np.ndarray | None = field(default=None, repr=False)   #: the prediction's filter at rest per unit pose
 
     @property
     def n(self) -> int:
@@ -238,11 +246,19 @@ class LinearLoop:
                              "than coordinates)")
         s0 = a.lift @ np.concatenate([x0, xd0]) if np.any(x0) or np.any(xd0) else np.zeros(a.n_states)
         legs = self.pose_to_legs @ (a.Cx @ s0)
-        X[self.layout["chain"]] = np.kron(self.chain_rest, legs)
         X[self.layout["model"]] = s0
         X[self.layout["pose"]] = a.Cx @ s0
         if "twist_dot" in self.layout:
             X[self.layout["twist_dot"]] = self.E @ (a.Ca @ s0)
+        if self.lead is not None:
+            # the controller starts the lead's low-pass at the initial leg accelerations
+            a1, a2, J_twist, E_rates = self.lead
+            X[self.layout["twist"]] = E_rates @ (a.Cv @ s0)
+            X[self.layout["lead"]] = J_twist @ X[self.layout["twist_dot"]]
+            legs = legs + a1 * (J_twist @ X[self.layout["twist"]]) + a2 * X[self.layout["lead"]]
+        if self.pose_rest is not None:
+            X[self.layout["pose_filter"]] = np.outer(self.pose_rest, a.Cx @ s0).ravel()
+        X[self.layout["chain"]] = np.kron(self.chain_rest, legs)
         return X
 
     def simulate(self, X0: np.ndarray, steps: int) -> np.ndarray:
@@ -348,6 +364,7 @@ class LoopModel:
         self._chains: dict[str, _Chain] = {}
         self.J_pose, self.J_twist = lin.stewart_jacobians(p.geometry, p.operating_pose)
         self.E = lin.pose_accel_to_twist_dot(p.operating_pose)
+        self.E_rates = lin.pose_rates_to_twist(p.operating_pose)
         # the controller's C_proc against the sensor's own matrix: identity when both read
         # one sensor file
         self.P = c.force.C_proc @ sensor_core.s_proc(p.sensor)
@@ -421,38 +438,73 @@ class LoopModel:
         I6 = np.eye(6)
         comp = c.estimates_felt_acceleration
         f = c.platform_response if comp else None
+        lead = c.lead
+        pf = c.pose_response
         nxi, ns = 6 * ch.n, a.n_states
-        nf = 6 * f.n_states if comp else 0
         layout = {"chain": slice(0, nxi), "model": slice(nxi, nxi + ns), "pose": slice(nxi + ns, nxi + ns + 6)}
         n = nxi + ns + 6
+
+        def block(name, size):
+            nonlocal n
+            layout[name] = slice(n, n + size)
+            n += size
+
+        if comp or lead is not None:
+            block("twist_dot", 6)
         if comp:
-            layout["twist_dot"] = slice(n, n + 6)
-            layout["felt"] = slice(n + 6, n + 6 + nf)
-            n += 6 + nf
+            block("felt", 6 * f.n_states)
+        if lead is not None:
+            block("twist", 6)
+            block("lead", 6)
+        if pf is not None:
+            block("pose_filter", 6 * pf.n_states)
         # the dynamic wrench at a control tick as a row block over the state
         W = np.zeros((6, n))
         for x in range(3):
             W[:, layout["chain"]] += H[x] @ np.kron(ch.Z[x][None, :], I6)
-        W[:, layout["pose"]] += L_g
+        if pf is None:
+            W[:, layout["pose"]] += L_g
+        else:        # the wrenches rotated with the predicted pose
+            W[:, layout["pose_filter"]] += L_g @ np.kron(pf.C, I6)
         if comp:
             W[:, layout["felt"]] += K_f @ np.kron(f.C, I6)
         S = np.zeros((ns, n))
         S[:, layout["model"]] = a.phi
         S += a.Gamma @ W
+        # the legs' commands in force over a control period, as a row block over the state
+        command = np.zeros((6, n))
+        command[:, layout["pose"]] = self.J_pose
+        lead_terms = None
+        if lead is not None:
+            a1, a2 = ld.coefficients(lead, lead.gain(direction))
+            alpha = ld.filter_gain(lead)
+            command[:, layout["twist"]] = a1 * self.J_twist
+            command[:, layout["lead"]] = a2 * I6
+            lead_terms = (a1, a2, self.J_twist, self.E_rates)
+        twist_dot = self.E @ (a.Ca @ S + a.Da @ W)
         maps = []
         for j in range(len(ch.Phi)):
             L = np.zeros((n, n))
             L[layout["chain"], layout["chain"]] = np.kron(ch.Phi[j], I6)
-            L[layout["chain"], layout["pose"]] = np.kron(ch.Psi[j][:, None], self.J_pose)
+            L[layout["chain"]] += np.kron(ch.Psi[j][:, None], command)
             L[layout["model"]] = S
             L[layout["pose"]] = a.Cx @ S
+            if "twist_dot" in layout:
+                L[layout["twist_dot"]] = twist_dot
             if comp:
-                L[layout["twist_dot"]] = self.E @ (a.Ca @ S + a.Da @ W)
                 L[layout["felt"], layout["felt"]] = np.kron(f.A, I6)
                 L[layout["felt"], layout["twist_dot"]] = np.kron(f.B, I6)
+            if lead is not None:
+                L[layout["twist"]] = self.E_rates @ (a.Cv @ S)
+                L[layout["lead"]] = (1.0 - alpha) * self.J_twist @ twist_dot
+                L[layout["lead"], layout["lead"]] += alpha * I6
+            if pf is not None:
+                L[layout["pose_filter"], layout["pose_filter"]] = np.kron(pf.A, I6)
+                L[layout["pose_filter"], layout["pose"]] = np.kron(pf.B, I6)
             maps.append(L)
+        pose_rest = None if pf is None else np.linalg.solve(np.eye(pf.n_states) - pf.A, pf.B[:, 0])
         return LinearLoop(maps, layout, p.period_ticks * p.tick_s, c.period_s, direction,
-                          ch.rest, self.J_pose, a, self.E)
+                          ch.rest, self.J_pose, a, self.E, lead_terms, pose_rest)
 
     def critical_scale(self, direction: str, t: float = 0.0, upper: float = 1e4, rel_tol: float = 1e-3,
                        terms: dict | None = None, at_one: float | None = None) -> float:

@@ -92,18 +92,36 @@ def test_the_mode_that_grows_in_the_committed_loop_has_the_models_frequency(tmp_
     assert predicted == pytest.approx(observed, rel=0.10)
 
 
-def test_the_linear_model_is_the_linearised_srms_emulation(tmp_path):
+#: The compensations of the legs' lag on top of the robot's (components/controller/lead.py): the
+#: model of the legs at the one valve gain the linearised actuators get, so the lead and the
+#: estimate are linear too.
+COMPENSATED = {"controller.compensate.robot": True, "controller.compensate.lead": True,
+               "controller.compensate.predict": True}
+
+
+@pytest.mark.parametrize("compensations", [{}, COMPENSATED], ids=["as committed", "lag compensated"])
+def test_the_linear_model_is_the_linearised_srms_emulation(tmp_path, compensations):
     # the unberth configuration under the DOSS on Earth as committed (modal admittance at
     # {P}, gravity, the plates compensated through the felt-acceleration estimate), held at
-    # its start pose and released along its first mode, linearised as above
+    # its start pose and released along its first mode, linearised as above; and the same with
+    # the robot in the modal mass, the leg commands pre-shaped and the wrenches rotated with the
+    # predicted pose: the controller FMU's lead, its estimate and its prediction are the model's
+    from components.actuators.servo import ServoParams, loop_gain_per_s
     from components.sensor import core as sc
+    from components.stewart.geometry import load_geometry
     from master.spec import ScenarioSpec
     from ves_cosim.paths import SCENARIO_DIR
     src = SCENARIO_DIR / "srms_unberth_doss_ves.toml"
-    params, _ = loop_parameters(master.load(src))
+    spec = ScenarioSpec.from_file(src)
+    if compensations:
+        gain = loop_gain_per_s(ServoParams.from_geometry(load_geometry(), valve_gain_extend_m_s_per_mA=EXTEND),
+                               "extend")
+        spec = spec.with_overrides({**compensations, "controller.compensate.leg_model.loop_gain_extend": gain,
+                                    "controller.compensate.leg_model.loop_gain_retract": gain})
+    params, _ = loop_parameters(master.load(spec.write(tmp_path / "variant.toml")))
     Phi = params.controller.admittance.Phi
     x0 = Phi[:, 0] * (0.002 / np.max(np.abs(Phi[:3, 0])))
-    path = ScenarioSpec.from_file(src).with_overrides({
+    path = spec.with_overrides({
         "controller.initial.offset[1:6]": [float(v) for v in x0], "controller.round_commands": False,
         "controller.calibration.bias[1:6]": [float(v) for v in sc.bias_counts(sc.load_sensor_params())],
         "controller.calibration.file": None, "robot.joint.motion": "hold",
@@ -114,6 +132,7 @@ def test_the_linear_model_is_the_linearised_srms_emulation(tmp_path):
     r, tripped = _run(path)
     assert not tripped
     params, loop = _model(path)
+    assert (params.controller.lead is not None) == bool(compensations)
     sim = loop.simulate(loop.initial_state(params.controller.admittance_x0), len(r) - 1)
     got = _pose(r) - params.geometry.home_pose
     for i in range(6):
