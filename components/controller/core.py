@@ -319,6 +319,10 @@ def initial_state(params: ControllerParams,
     outputs : ControllerOutputs
         Valid from t = 0.
     """
+    if params.mode == "admittance" and params.admittance is None:
+        raise ValueError("modal.modes = -1 asks for the emulation rule's modes, which the application settles "
+                         "before a run (ves-cosim does when the scenario loads); with another master give the "
+                         "number of modes")
     state = _initial_command(params, inputs.q)
     wrenches = {}
     if params.force is not None and inputs.adc_counts is not None:

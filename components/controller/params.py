@@ -68,7 +68,9 @@ class ControllerParams:
     emulated : ModalSelection or None
         The structure whose modes at the flange the admittance model is
         (:mod:`..modal.structure`), when it is one; what the application's emulation rule
-        and comparisons read. The model itself is ``admittance_model``.
+        and comparisons read. The model itself is ``admittance_model``; while ``emulated``
+        asks for the rule's modes (not yet settled) there is none, and the controller
+        refuses to start.
     force : ForceParams or None
         Force measurement (report C.1, :func:`.force.force_params`): C_proc, the
         calibration bias, the sensor mounting. Required in admittance and
@@ -209,8 +211,9 @@ def _settle_initial_pose_and_model(p: ControllerParams) -> None:
         raise ValueError(f"initial_pose must be 6 finite numbers, got {pose.tolist()}")
     x0 = _opt_vec6("admittance_x0", p.admittance_x0)
     xd0 = _opt_vec6("admittance_xd0", p.admittance_xd0)
+    unsettled = p.emulated is not None and p.emulated.asks_for_the_rule
     if p.mode == "admittance":
-        if p.admittance_model is None:
+        if p.admittance_model is None and not unsettled:
             raise ValueError("admittance mode needs an admittance model "
                              "(admittance.load_admittance_model, e.g. components/controller/table_4_1.toml)")
         if x0 is not None and given_pose and not np.allclose(pose, home + x0, rtol=0.0, atol=1e-12):
@@ -219,9 +222,10 @@ def _settle_initial_pose_and_model(p: ControllerParams) -> None:
         if x0 is None:
             x0 = read_only(pose - home)
         pose = home + x0
-        # refuses an x0 the modes cannot represent
-        object.__setattr__(p, "admittance", adm.discretize(p.admittance_model, p.period_s, p.admittance_form,
-                                                           x0=x0, xd0=xd0))
+        if not unsettled:   # the rule's modes, once settled, make the model (setup.py)
+            # refuses an x0 the modes cannot represent
+            object.__setattr__(p, "admittance", adm.discretize(p.admittance_model, p.period_s, p.admittance_form,
+                                                               x0=x0, xd0=xd0))
     object.__setattr__(p, "admittance_x0", x0)
     object.__setattr__(p, "admittance_xd0", xd0)
     object.__setattr__(p, "initial_pose", read_only(pose))
@@ -249,7 +253,8 @@ def _check_compensations(p: ControllerParams) -> None:
             raise ValueError("compensate_plates needs platform_response (emulation.platform_response)")
         object.__setattr__(p, "_plates", plates_rigid_body(p.gravity.mounting))
     if p.compensate_robot:
-        if p.mode != "admittance" or p.admittance_model.kind != "modal":
+        if p.mode != "admittance" or (p.admittance_model is not None
+                                      and p.admittance_model.kind != "modal"):
             raise ValueError("compensate_robot needs admittance mode with modal data as the admittance model "
                              f"(the robot joins its modal mass); mode {p.mode!r}"
                              + ("" if p.mode != "admittance" else f", {p.admittance_model.kind} data"))
