@@ -10,6 +10,8 @@ from __future__ import annotations
 FACTS: dict[str, tuple[str, str]] = {
     "leg_kp": ("leg_kp", "the legs' PD gain Kp"),
     "robot": ("robot", "the robot (its data file or built-in name)"),
+    "payload_mass": ("payload_mass", "the payload the robot carries at its tool flange, kg"),
+    "payload_distance": ("payload_distance", "the payload's distance along the robot's last joint axis, m"),
     "gravity": ("gravity", "whether gravity acts (and is compensated)"),
     "mounting_file": ("mounting_file", "the mounting stack's data file (sensor frame, plates, flange)"),
     "sensor_file": ("sensor_file", "the sensor's data file"),

@@ -21,6 +21,7 @@ from __future__ import annotations
 from ..facts import FACTS
 from ..fmu_adapter import (POSE_LABELS, POSE_RATE_UNITS, POSE_UNITS, TWIST_DOT_LABELS, TWIST_DOT_UNITS,
                            TWIST_LABELS, TWIST_UNITS, WRENCH_LABELS, WRENCH_UNITS, CoreAdapter, Var, vector)
+from ..manipulator.model import PAYLOAD_DISTANCE_M
 from ..modal.structure import ModalSelection, ModalSource
 from ..stewart.fmu_support import DEFAULT_GEOMETRY, GEOMETRY_FILE, geometry_of
 from . import calibration, core, setup
@@ -95,6 +96,12 @@ class Controller(CoreAdapter):
         Var("robot", "string", "parameter",
             "Robot data file or built-in name for gravity compensation (the robot FMU's); empty: no robot",
             start="", fact=FACTS["robot"]),
+        Var("payload.mass", "real", "parameter",
+            "Payload the robot carries at its tool flange (gravity compensation, compensate.robot; the robot "
+            "FMU's)", "kg", 0.0, fact=FACTS["payload_mass"]),
+        Var("payload.distance", "real", "parameter",
+            "Payload's distance along the robot's last joint axis (the robot FMU's)", "m", PAYLOAD_DISTANCE_M,
+            fact=FACTS["payload_distance"]),
         Var("gravity", "boolean", "parameter",
             "Compensate gravity (9.81 m/s2 along -Z of {I}); false for space", start=True, fact=FACTS["gravity"]),
         Var("mounting.file", "string", "parameter",
@@ -195,6 +202,7 @@ class Controller(CoreAdapter):
             sensor_file=self.string("sensor.file"), calibration_file=self.string("calibration.file"),
             calibration_bias=self.vec("calibration.bias", 6),
             calibration_samples=self.integer("calibration.samples"), robot=self.string("robot"),
+            payload_mass_kg=self.scalar("payload.mass"), payload_distance_m=self.scalar("payload.distance"),
             gravity=self.boolean("gravity"), mounting_file=self.string("mounting.file"),
             ramp_displacement=self.vec("trajectory.ramp.displacement", 6),
             ramp_start_s=self.scalar("trajectory.ramp.start"),

@@ -20,7 +20,7 @@ import numpy as np
 
 from ..stewart.servo_params import ServoParams, loop_gain_per_s
 from ..environment import GRAVITY_M_S2
-from ..manipulator.model import load_robot
+from ..manipulator.model import PAYLOAD_DISTANCE_M, load_robot, payload_at
 from .. import sensor_data as sensor_core
 from ..modal.data import is_modal_data_file
 from ..modal.structure import ModalSelection, ModalSource
@@ -57,7 +57,8 @@ def controller_params(*, geometry, period_s: float, mode: str = "trajectory",
                       admittance_initial_velocity=np.zeros(6), sensor_file: str = "",
                       calibration_file: str = "", calibration_bias=np.zeros(6),
                       calibration_samples: int = calibration.CALIBRATION_SAMPLES,
-                      robot: str = "", gravity: bool = True, mounting_file: str = "",
+                      robot: str = "", payload_mass_kg: float = 0.0,
+                      payload_distance_m: float = PAYLOAD_DISTANCE_M, gravity: bool = True, mounting_file: str = "",
                       ramp_displacement=np.zeros(6), ramp_start_s: float = 0.0,
                       ramp_duration_s: float = 1.0, sine_amplitude=np.zeros(6),
                       sine_frequency_hz=np.zeros(6), leg_kp: float = DEFAULT_LEG_KP,
@@ -118,6 +119,9 @@ def controller_params(*, geometry, period_s: float, mode: str = "trajectory",
         Samples per channel of the calibration mode (report 2.3: 100).
     robot : str
         Robot data file or built-in name for the gravity compensation; empty: no robot.
+    payload_mass_kg, payload_distance_m : float
+        The payload the robot carries (:func:`..manipulator.model.payload_at`), as the robot
+        FMU's ``payload.mass`` and ``payload.distance`` say.
     gravity : bool
         Compensate 9.81 m/s^2 along -Z of {I} (components/environment.py).
     mounting_file : str
@@ -147,7 +151,8 @@ def controller_params(*, geometry, period_s: float, mode: str = "trajectory",
               else DEFAULT_S_PROC)
     bias = (calibration.load_calibration(calibration_file).bias_counts if calibration_file
             else calibration_bias)
-    gravity_params = GravityParams(robot=load_robot(robot) if robot else None, mounting=mounting,
+    robot_model = payload_at(load_robot(robot), payload_mass_kg, payload_distance_m) if robot else None
+    gravity_params = GravityParams(robot=robot_model, mounting=mounting,
                                    gravity_I=[0.0, 0.0, -GRAVITY_M_S2 if gravity else 0.0])
     emulated = _emulated(emulated, admittance_file)
     if compensate_robot:

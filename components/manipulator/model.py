@@ -63,6 +63,9 @@ __all__ = [
     "Body",
     "RobotModel",
     "load_robot",
+    "with_payload",
+    "payload_at",
+    "PAYLOAD_DISTANCE_M",
     "robot_path",
     "inertia_from_vector",
     "inertia_to_vector",
@@ -284,6 +287,41 @@ class RobotModel:
     @property
     def joint_names(self) -> tuple:
         return tuple(j.name for j in self.joints)
+
+
+#: Where a payload given by its mass sits unless told: on the last joint's axis (z of frame
+#: n), this far from frame n's origin, m (an assumption: the report gives no tool geometry;
+#: the robot files' own payload example uses it).
+PAYLOAD_DISTANCE_M = 0.1
+
+
+def payload_at(model: RobotModel, mass_kg: float, distance_m: float = PAYLOAD_DISTANCE_M) -> RobotModel:
+    """:func:`with_payload` of a point mass on the last joint's axis, ``distance_m`` from
+    frame n's origin: the robot FMU's and the controller's ``payload.mass`` and
+    ``payload.distance``."""
+    d = float(distance_m)
+    if not math.isfinite(d):
+        raise ValueError(f"payload.distance must be finite, got {distance_m!r}")
+    return with_payload(model, mass_kg, (0.0, 0.0, d))
+
+
+def with_payload(model: RobotModel, mass_kg: float, com_m=(0.0, 0.0, 0.0)) -> RobotModel:
+    """The robot carrying a further point mass ``mass_kg`` at ``com_m`` in frame n (the last
+    link, which carries the tool flange), added to the file's own payload if it has one (a
+    point mass: a payload's own inertia about its centre is left out, small beside the
+    parallel-axis term at the distances of a tool flange). ``mass_kg`` 0 is the model itself."""
+    mass = float(mass_kg)
+    com = np.asarray(com_m, dtype=float).reshape(-1)
+    if not (math.isfinite(mass) and mass >= 0.0):
+        raise ValueError(f"payload.mass must be finite and >= 0 kg, got {mass_kg!r}")
+    if com.shape != (3,) or not np.all(np.isfinite(com)):
+        raise ValueError(f"a payload's centre of mass must be 3 finite numbers (m, in frame {model.n}), got {com.tolist()}")
+    if mass == 0.0:
+        return model
+    point = Body("payload", mass, com, np.zeros((3, 3)))
+    payload = point if model.payload is None else _combine(model.payload, point, model.payload.name)
+    return RobotModel(model.name, model.description, model.source, model.base_origin, model.base_rotation,
+                      model.joints, model.links, payload)
 
 
 # ---------------------------------------------------------------------------------------

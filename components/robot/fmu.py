@@ -18,7 +18,7 @@ from ..fmu_adapter import (INERTIA_LABELS, POSE_LABELS, POSE_UNITS, START_TIME, 
 from ..stewart.mounting import DEFAULT_MOUNTING_FILE, load_mounting
 from . import core
 from ..manipulator import trajectory
-from ..manipulator.model import load_robot
+from ..manipulator.model import PAYLOAD_DISTANCE_M, load_robot, payload_at
 
 MAX_JOINTS = 7
 _MOUNTING = load_mounting()
@@ -48,6 +48,12 @@ class Robot(CoreAdapter):
             fact=FACTS["mounting_file"]),
         Var("gravity", "boolean", "parameter", "Gravity 9.81 m/s2 along -Z of {I}; false for space", start=True,
             fact=FACTS["gravity"]),
+        Var("payload.mass", "real", "parameter",
+            "Payload at the tool flange, a point mass added to the robot file's own (0: none)", "kg", 0.0,
+            fact=FACTS["payload_mass"]),
+        Var("payload.distance", "real", "parameter",
+            "Payload's distance from the last link frame's origin along the last joint axis (assumed)", "m",
+            PAYLOAD_DISTANCE_M, fact=FACTS["payload_distance"]),
         Var("top_plate.mass", "real", "parameter", "Sensor top plate mass (carried by the load cells)", "kg",
             _MOUNTING.top_plate.mass_kg),
         Var("adapter_plate.mass", "real", "parameter", "Robot adapter plate mass", "kg",
@@ -91,7 +97,8 @@ class Robot(CoreAdapter):
                   "mass": "mass", "com": "com", "inertia": "inertia"}
 
     def parameters(self, period_s: float) -> core.RobotParams:
-        model = load_robot(self.string("robot"))
+        model = payload_at(load_robot(self.string("robot")), self.scalar("payload.mass"),
+                           self.scalar("payload.distance"))
         if model.n > MAX_JOINTS:
             raise ValueError(f"robot '{model.name}' has {model.n} joints; this FMU is sized for {MAX_JOINTS}")
         mounting_file = self.string("mounting.file")

@@ -129,6 +129,9 @@ static int initialize(VesInstance *c)
                              VES_MAX_JOINTS, &r->p.model, c->msg, sizeof c->msg);
     free(path);
     if (bad) return -1;
+    if (ves_robot_add_payload(&r->p.model, c->x[VR_PAYLOAD_MASS], c->x[VR_PAYLOAD_DISTANCE], c->msg,
+                              sizeof c->msg) != 0)
+        return -1;
     path = ves_data_path(c, c->str[VR_MOUNTING_FILE], NULL, NULL, VES_DEFAULT_MOUNTING_RESOURCE);
     if (!path) return -1;
     VesMounting mt;

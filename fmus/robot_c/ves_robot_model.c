@@ -474,6 +474,35 @@ int ves_load_robot(const char *path, const char *value, const char *builtin_list
 
 /* -- the mounting stack ----------------------------------------------------------------- */
 
+/* model.payload_at / with_payload: a point mass on the last joint's axis added to the file's
+ * payload (combined as _combine does), the derived constants made again */
+int ves_robot_add_payload(VesRobotModel *m, double mass, double distance, char *msg, size_t msglen)
+{
+    if (!(isfinite(mass) && mass >= 0.0)) {
+        snprintf(msg, msglen, "payload.mass must be finite and >= 0 kg, got %.17g", mass);
+        return -1;
+    }
+    if (!isfinite(distance)) {
+        snprintf(msg, msglen, "payload.distance must be finite, got %.17g", distance);
+        return -1;
+    }
+    if (mass == 0.0) return 0;
+    VesBody point;
+    memset(&point, 0, sizeof point);
+    point.mass = mass;
+    point.com[2] = distance;
+    if (m->has_payload) {
+        VesBody merged;
+        combine(&m->payload, &point, &merged);
+        m->payload = merged;
+    } else {
+        m->payload = point;
+        m->has_payload = 1;
+    }
+    derive(m);
+    return 0;
+}
+
 int ves_load_mounting(const char *path, VesMounting *mt, char *msg, size_t msglen)
 {
     static const char *const WHAT = "mounting file";

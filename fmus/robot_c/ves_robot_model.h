@@ -57,6 +57,10 @@ typedef struct {
 int ves_load_robot(const char *path, const char *value, const char *builtin_list, int max_joints,
                    VesRobotModel *m, char *msg, size_t msglen);
 
+/* Add a point mass on the last joint's axis, distance from frame n's origin, to the model's
+ * payload (model.payload_at); 0, or -1 with the message in msg.  mass 0 leaves the model. */
+int ves_robot_add_payload(VesRobotModel *m, double mass, double distance, char *msg, size_t msglen);
+
 typedef struct {
     double mass_kg;
     double centre_P[3];

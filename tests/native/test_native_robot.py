@@ -88,6 +88,10 @@ CASES = {
     "none (plates only)": {"robot": "none"},
     "puma560 on massless plates": {"robot": "puma560", **EVERY_MOTION, "top_plate.mass": 0.0,
                                    "adapter_plate.mass": 0.0},
+    "puma560 with a 2.5 kg payload": {"robot": "puma560", **EVERY_MOTION, "payload.mass": 2.5},
+    "doss with a 20 kg payload 0.3 m out": {"robot": "doss", "joint.motion": "quintic", "joint.final[3]": 0.5,
+                                            "joint.duration[3]": 0.4, "payload.mass": 20.0,
+                                            "payload.distance": 0.3},
 }
 
 
@@ -221,6 +225,7 @@ def test_a_malformed_robot_file_is_refused_in_fmpy_with_the_same_message(tmp_pat
      "puma560: trajectory leaves the joint limits:\n  joint 2 (shoulder): quintic spans [0, 3] rad"),
     ({"robot": "puma560", "joint.motion": "ramp", "joint.duration[1]": 0.0}, "ramp: duration_s must be > 0"),
     ({"robot": "puma560", "top_plate.mass": -1.0}, "top_plate_mass_kg must be finite and >= 0"),
+    ({"robot": "puma560", "payload.mass": -1.0}, "payload.mass must be finite and >= 0 kg"),
     ({"mounting.file": "/nowhere/mounting.toml"}, "/nowhere/mounting.toml: invalid mounting file (1 problem(s)):\n"
                                                   "  /nowhere/mounting.toml: file not found"),
 ])

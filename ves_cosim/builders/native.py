@@ -119,6 +119,8 @@ def _robot_expected():
         ("robot", "VR_ROBOT", "string", "parameter", 1),
         ("mounting.file", "VR_MOUNTING_FILE", "string", "parameter", 1),
         ("gravity", "VR_GRAVITY", "boolean", "parameter", 1),
+        ("payload.mass", "VR_PAYLOAD_MASS", "real", "parameter", 1),
+        ("payload.distance", "VR_PAYLOAD_DISTANCE", "real", "parameter", 1),
         ("top_plate.mass", "VR_TOP_PLATE_MASS", "real", "parameter", 1),
         ("adapter_plate.mass", "VR_ADAPTER_PLATE_MASS", "real", "parameter", 1),
         ("joint.motion", "VR_JOINT_MOTION", "string", "parameter", 1),
