@@ -132,6 +132,34 @@ def test_a_metric_of_a_variable_not_recorded_is_refused(tmp_path, capsys):
     assert "sweep.toml: metrics[0].variable: 'a.steps' is not recorded by the scenario" in err
 
 
+def test_a_stability_metric_takes_no_variable_and_norm_is_a_boolean(tmp_path, capsys):
+    probe_scenario(tmp_path)
+    err = _refused(tmp_path, """
+        [sweep]
+        scenario = "probe.toml"
+        [[grid]]
+        key = "a.offset"
+        values = [0.0]
+        [[metrics]]
+        name = "verdict"
+        kind = "stability"
+        variable = "a.y"
+        [[metrics]]
+        name = "reach"
+        kind = "peak"
+        variables = ["a.y"]
+        norm = "yes"
+        [[metrics]]
+        name = "last"
+        kind = "final"
+        variable = "a.y"
+        norm = true
+        """, capsys)
+    for expected in ("metrics[0]: a stability metric reads no recorded variable", "metrics[1].norm: must be true or false",
+                     "metrics[2].norm: unknown key"):
+        assert expected in err, (expected, err)
+
+
 def test_a_missing_base_scenario_and_no_points(tmp_path):
     path = write_sweep(tmp_path, """
         [sweep]
@@ -176,3 +204,25 @@ def test_points_are_the_product_of_cases_grid_and_samples_in_order(tmp_path):
     assert [p.overrides["a.offset"] for p in points[:2]] == [float(draws[0]), float(draws[1])]
     assert sw.spec_of(points[7]).data["simulation"]["stop"] == 2
     assert sw.spec_of(points[7]).parameters("a")["gain"] == 1.0
+
+
+def test_a_reference_takes_a_points_override_under_its_own_name(tmp_path):
+    """[reference] rename: the run's a.offset is the reference's b.offset (a VES point's
+    controller.modal.configuration is its direct simulation's srms.modal.configuration)."""
+    from ves_cosim.sweep import read_sweep
+    probe_scenario(tmp_path)
+    path = write_sweep(tmp_path, """
+        [sweep]
+        scenario = "probe.toml"
+        [[grid]]
+        key = "a.offset"
+        values = [0.5, 2.0]
+        [reference]
+        scenario = "probe.toml"
+        pass = ["a.offset"]
+        rename = { "a.offset" = "b.offset" }
+        """)
+    sweep = read_sweep(path)
+    for point in sweep.points():
+        params = {name: inst.get("parameters", {}) for name, inst in sweep.reference_of(point).to_dict()["instances"].items()}
+        assert params["a"]["offset"] == params["b"]["offset"] == point.columns["a.offset"]

@@ -70,3 +70,28 @@ def test_difference_against_a_reference_on_another_time_grid():
 def test_a_variable_not_recorded_is_a_clear_error():
     with pytest.raises(ValueError, match="'m.z' is not recorded"):
         compute(Metric("p", "peak", ("m.z",)), _signals(**{"m.y": T}))
+
+
+def test_peak_and_rms_of_a_vector_norm_are_its_magnitude_not_its_largest_coordinate():
+    """A point on a circle of radius 2 in x-y, 1 along z: |r| = sqrt(5) at every instant,
+    while each coordinate alone peaks at 2."""
+    phase = 2 * np.pi * 0.5 * T
+    s = _signals(**{"e.p[1]": 2 * np.cos(phase), "e.p[2]": 2 * np.sin(phase), "e.p[3]": np.ones_like(T)})
+    assert compute(Metric("p", "peak", ("e.p[1:3]",), options={"norm": True}), s)["p"] == \
+        pytest.approx(math.sqrt(5.0), rel=1e-12)
+    assert compute(Metric("r", "rms", ("e.p[1:3]",), options={"norm": True}), s)["r"] == \
+        pytest.approx(math.sqrt(5.0), rel=1e-12)
+    assert compute(Metric("p", "peak", ("e.p[1:3]",)), s)["p"] == pytest.approx(2.0, rel=1e-6)
+
+
+def test_stability_columns_come_from_the_prediction_and_say_when_there_is_none():
+    from ves_cosim.sweep.metrics import stability_columns
+    metric = Metric("st", "stability", ())
+    assert metric.columns() == ["st", "st.verdict", "st.frequency_hz", "st.critical_scale"]
+    got = stability_columns(metric, {"status": "unstable", "growth_per_s": 0.4, "frequency_hz": 2.7,
+                                     "critical_scale": 0.8})
+    assert got == {"st": 0.4, "st.verdict": "unstable", "st.frequency_hz": 2.7, "st.critical_scale": 0.8}
+    na = stability_columns(metric, {"status": "not applicable", "growth_per_s": None, "frequency_hz": None,
+                                    "critical_scale": None})
+    assert na["st.verdict"] == "not applicable" and math.isnan(na["st"])
+    assert stability_columns(metric, None)["st.verdict"] == "no scenario"

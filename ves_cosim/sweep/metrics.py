@@ -6,7 +6,9 @@ and, optionally, ``after_s``: only the samples from that time on count. The kind
 - ``peak``: the largest magnitude, max |y|; ``max``, ``min``, ``mean``; ``rms``: the root
   mean square; ``final``: the last recorded value. With several variables, ``peak``,
   ``max`` and ``rms`` give the largest over them and ``min`` the smallest; ``mean`` and
-  ``final`` take one variable;
+  ``final`` take one variable; ``peak`` and ``rms`` with ``norm = true`` take the
+  variables as one vector and give its magnitude's largest value or RMS (the distance an
+  end effector moves, ``ee.pose[1:3]``, rather than its largest coordinate);
 - ``growth``: the growth rate of the envelope (components/stability/envelope.py, with its
   options ``band_hz``, ``window_s``, ``settle_s``, ``floor``), the largest over the variables;
   two more columns, ``<name>.class`` (``tripped`` when a stop condition ended the run, else
@@ -17,10 +19,17 @@ and, optionally, ``after_s``: only the samples from that time on count. The kind
 - ``difference``: against the sweep's reference run, ``of = "peak"`` (default) the largest
   |y - y_ref|, ``of = "rms"`` its RMS, on the run's time grid over the times both cover (the
   reference interpolated linearly); ``reference_variables`` name the reference's variables
-  when they are not the same names, one per variable. The largest over the variables.
+  when they are not the same names, one per variable. The largest over the variables;
+- ``stability``: the run's stability prediction (ves_cosim/stability.py, what ``ves-cosim
+  stability`` prints and the run's manifest holds), made from the run's scenario before it
+  runs, so a run that fails or stops has it too; no variables. Columns ``<name>`` (the least
+  stable mode's growth rate, 1/s; NaN when there is no verdict), ``<name>.verdict``
+  (``stable``, ``unstable``, ``cannot predict``, ``not applicable``), ``<name>.frequency_hz``
+  and ``<name>.critical_scale`` (the margin: the factor on the payload's mass properties at
+  which the loop loses stability).
 
 Metrics are computed for runs that ended ok, terminated or stopped (from the rows recorded
-up to the stop); a failed or interrupted run has none.
+up to the stop); a failed or interrupted run has none but its stability prediction.
 """
 from __future__ import annotations
 
@@ -29,12 +38,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-KINDS = ("peak", "max", "min", "mean", "rms", "final", "growth", "difference")
+KINDS = ("peak", "max", "min", "mean", "rms", "final", "growth", "difference", "stability")
 #: the kinds that take one variable only
 SINGLE = ("mean", "final")
 #: options each kind takes beyond ``variable(s)``, ``name``, ``kind`` and ``after_s``
 OPTIONS = {"growth": ("band_hz", "window_s", "settle_s", "floor"),
-           "difference": ("reference_variables", "of")}
+           "difference": ("reference_variables", "of"), "peak": ("norm",), "rms": ("norm",)}
+#: the kinds that read no recorded variable
+UNRECORDED = ("stability",)
 
 
 @dataclass(frozen=True)
@@ -49,6 +60,8 @@ class Metric:
         """The summary-table columns this metric fills."""
         if self.kind == "growth":
             return [self.name, f"{self.name}.class", f"{self.name}.growing"]
+        if self.kind == "stability":
+            return [self.name] + [f"{self.name}.{c}" for c in ("verdict", "frequency_hz", "critical_scale")]
         return [self.name]
 
     def as_dict(self) -> dict:
@@ -96,6 +109,8 @@ def compute(metric: Metric, run: Signals, tripped: bool = False, reference: Sign
     if metric.kind == "difference":
         return {metric.name: _difference(metric, run, names, keep, reference)}
     values = [run[n][keep] for n in names]
+    if metric.options.get("norm"):
+        values = [np.sqrt(np.sum(np.square(values), axis=0))]
     if metric.kind == "peak":
         value = max(float(np.max(np.abs(y))) for y in values)
     elif metric.kind == "max":
@@ -161,3 +176,17 @@ def _difference(metric: Metric, run: Signals, names: list[str], keep: np.ndarray
         d = run[n][inside] - np.interp(t[inside], reference.time, reference[r])
         worst = max(worst, float(np.max(np.abs(d)) if of == "peak" else np.sqrt(np.mean(d * d))))
     return worst
+
+
+def stability_columns(metric: Metric, prediction: dict | None) -> dict:
+    """The columns of a ``stability`` metric from a prediction's manifest entry
+    (:meth:`ves_cosim.stability.Prediction.as_dict`); None: the scenario did not load."""
+    if prediction is None:
+        return {c: math.nan for c in metric.columns()} | {f"{metric.name}.verdict": "no scenario"}
+
+    def number(key):
+        v = prediction.get(key)
+        return math.nan if v is None else float(v)
+    return {metric.name: number("growth_per_s"), f"{metric.name}.verdict": prediction["status"],
+            f"{metric.name}.frequency_hz": number("frequency_hz"),
+            f"{metric.name}.critical_scale": number("critical_scale")}

@@ -40,6 +40,7 @@ MAX_POINTS = 100_000
 class Reference:
     spec: ScenarioSpec                  #: the reference scenario with its own overrides
     passed: tuple[str, ...]             #: the point's override keys it also takes
+    renamed: tuple[tuple[str, str], ...] = ()   #: (the point's key, the reference's key) it takes renamed
 
 
 @dataclass(frozen=True)
@@ -91,7 +92,9 @@ class SweepFile:
     def reference_of(self, point: Point) -> ScenarioSpec | None:
         if self.reference is None:
             return None
-        passed = {k: v for k, v in {**self.overrides, **point.overrides}.items() if k in self.reference.passed}
+        given = {**self.overrides, **point.overrides}
+        passed = {k: v for k, v in given.items() if k in self.reference.passed}
+        passed.update({theirs: given[ours] for ours, theirs in self.reference.renamed if ours in given})
         return self.reference.spec.with_overrides(passed)
 
     def metric_columns(self) -> list[str]:
@@ -428,19 +431,24 @@ class _Reader:
 
     def _reference(self, ref, overrides: dict) -> Reference | None:
         ref = self.table(ref, "reference")
-        self.problems.unknown_keys(ref, {"scenario", "pass", "overrides"}, "reference")
+        self.problems.unknown_keys(ref, {"scenario", "pass", "rename", "overrides"}, "reference")
         name = self.string(ref, "scenario", "reference", required=True)
         spec = self._scenario(name, "reference.scenario") if name else None
         passed = ref.get("pass", [])
         if not isinstance(passed, list) or not all(isinstance(k, str) for k in passed):
             self.add("reference.pass", f"must be a list of override keys, got {passed!r}")
             passed = []
+        renamed = self.table(ref.get("rename", {}), "reference.rename")
+        for ours, theirs in renamed.items():
+            if not isinstance(theirs, str) or not theirs:
+                self.add(f"reference.rename.{_quoted(ours)}", f"must be the reference's key for it, got {theirs!r}")
+        renamed = {k: v for k, v in renamed.items() if isinstance(v, str) and v}
         own = self.table(ref.get("overrides", {}), "reference.overrides")
         if spec is None:
             return None
         if self._structure(own, {k: f"reference.overrides.{_quoted(k)}" for k in own}, spec):
             spec = spec.with_overrides(own)
-        return Reference(spec, tuple(passed))
+        return Reference(spec, tuple(passed), tuple(renamed.items()))
 
     def _metrics(self, data, columns: list[str], has_reference: bool) -> list[m.Metric]:
         out, names = [], set(columns) | set(FIXED_COLUMNS)
@@ -453,12 +461,18 @@ class _Reader:
             if kind not in m.KINDS:
                 self.add(f"{where}.kind", f"must be one of {', '.join(m.KINDS)}, got {kind!r}")
                 continue
-            if ("variable" in t) == ("variables" in t):
+            if kind in m.UNRECORDED:
+                if "variable" in t or "variables" in t:
+                    self.add(where, f"a {kind} metric reads no recorded variable: give none")
+                variables, vkey = [], where
+            elif ("variable" in t) == ("variables" in t):
                 self.add(where, "give exactly one of variable or variables")
                 continue
-            variables = [t["variable"]] if "variable" in t else t["variables"]
-            vkey = f"{where}.{'variable' if 'variable' in t else 'variables'}"
-            if not isinstance(variables, list) or not variables or not all(isinstance(v, str) and v for v in variables):
+            else:
+                variables = [t["variable"]] if "variable" in t else t["variables"]
+                vkey = f"{where}.{'variable' if 'variable' in t else 'variables'}"
+            if kind not in m.UNRECORDED and not (isinstance(variables, list) and variables
+                                                 and all(isinstance(v, str) and v for v in variables)):
                 self.add(vkey, f"must name recorded variables, got {t.get('variable', t.get('variables'))!r}")
                 continue
             if kind in m.SINGLE and (len(variables) > 1 or re.search(r"\[\d+:\d+\]$", variables[0])):
@@ -495,6 +509,11 @@ class _Reader:
                 self.add(key, f"must be >= 0, got {v!r}")
                 return None
             return x
+        if opt == "norm":
+            if not isinstance(v, bool):
+                self.add(key, f"must be true or false, got {v!r}")
+                return None
+            return v
         if opt == "of":
             if v not in ("peak", "rms"):
                 self.add(key, f"must be \"peak\" or \"rms\", got {v!r}")

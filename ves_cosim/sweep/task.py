@@ -30,7 +30,7 @@ from pathlib import Path
 
 from master.spec import ScenarioSpec
 
-from .metrics import Signals, compute
+from .metrics import UNRECORDED, Signals, compute, stability_columns
 
 RECORD = "sweep.json"
 REFERENCE_FOLDER = "reference"
@@ -156,9 +156,13 @@ def run_task(task: Task) -> dict:
         if STOP["signal"]:
             record.update(status="interrupted", message="interrupted before the run started")
             return record
-        signals, reference, notes = _run(task, record)
+        checks: dict = {}
+        signals, reference, notes = _run(task, record, checks)
         if record["status"] in SUCCESS:
             record["metrics"] = _metrics(task.metrics, signals, record["status"] == "stopped", reference, notes)
+        for metric in task.metrics:     # a prediction is the scenario's, whatever the run did
+            if metric.kind == "stability":
+                record["metrics"].update(stability_columns(metric, checks.get("stability")))
         if notes:
             record["message"] += "; " + "; ".join(notes)
     except Exception as exc:        # a bug here must not end the worker, which serves other runs
@@ -175,8 +179,11 @@ def _load(spec: ScenarioSpec, task: Task, folder: Path):
                        limits=Limits(max_ticks=task.max_ticks, output_folder=str(folder), write_folders=(str(folder),)))
 
 
-def _execute(spec: ScenarioSpec, task: Task, folder: Path, expected: dict | None = None):
-    """Run a scenario into ``folder``: (status, message, results or None)."""
+def _execute(spec: ScenarioSpec, task: Task, folder: Path, expected: dict | None = None,
+             checks: dict | None = None):
+    """Run a scenario into ``folder``: (status, message, results or None). With ``checks``
+    (a dict) the scenario's stability prediction goes into it, and into the run's manifest,
+    as ``ves-cosim run`` puts it there."""
     from master import api
     from master.errors import StopConditionMet, VesError
     from master.interrupts import Interrupted
@@ -187,9 +194,12 @@ def _execute(spec: ScenarioSpec, task: Task, folder: Path, expected: dict | None
             if differ:
                 return "failed", (f"the FMU of {', '.join(differ)} on this worker ({socket.gethostname()}) is not the "
                                   "one the sweep's key was made with: install the same FMUs on every worker"), None
+        if checks is not None:
+            from ..stability import predict
+            checks["stability"] = predict(scenario).as_dict()
         if STOP["signal"]:      # a signal during the load: the run does not start
             return "interrupted", "interrupted before the run started", None
-        result = api.run(scenario, folder, plots=task.plots, exit_when_stuck=True)
+        result = api.run(scenario, folder, plots=task.plots, exit_when_stuck=True, checks=checks)
     except StopConditionMet as exc:
         return "stopped", str(exc), exc.results
     except Interrupted as exc:
@@ -200,7 +210,7 @@ def _execute(spec: ScenarioSpec, task: Task, folder: Path, expected: dict | None
     return status, message, result.results
 
 
-def _run(task: Task, record: dict):
+def _run(task: Task, record: dict, checks: dict):
     folder = Path(task.folder)
     notes: list[str] = []
     reference = None
@@ -213,7 +223,8 @@ def _run(task: Task, record: dict):
             notes.append(f"the reference run {status}: {message}")
         else:
             reference = Signals(data)
-    status, message, data = _execute(task.spec, task, folder, task.fmus)
+    wants = any(metric.kind == "stability" for metric in task.metrics)
+    status, message, data = _execute(task.spec, task, folder, task.fmus, checks if wants else None)
     record.update(status=status, message=message)
     return (Signals(data) if data is not None else None), reference, notes
 
@@ -221,6 +232,8 @@ def _run(task: Task, record: dict):
 def _metrics(metrics, signals: Signals | None, tripped: bool, reference, notes: list[str]) -> dict:
     out = {}
     for metric in metrics:
+        if metric.kind in UNRECORDED:
+            continue
         try:
             if signals is None or signals.time.size == 0:
                 raise ValueError("the run recorded no rows")
