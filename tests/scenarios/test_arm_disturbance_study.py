@@ -93,6 +93,7 @@ def test_every_point_of_both_studies_is_accounted_for_and_read(tmp_path):
     for robot, rows in tables.items():
         passes = script.passing(rows)
         assert len(passes) == 4 * 3
-        # a configuration whose 1 s turn stays under 2 cm has no slower turn above it
+        # the turns that pass 2 cm are the fastest ones: no slower turn passes where a faster one does not
+        motion_times = sorted({float(r["motion_time"]) for r in rows})
         for times in passes.values():
-            assert times == sorted(times) and (not times or times[0] == 1.0), passes
+            assert sorted(times) == motion_times[:len(times)], passes
