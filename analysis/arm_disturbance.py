@@ -14,7 +14,6 @@ status and message and left out of the figure.
 """
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
@@ -22,6 +21,7 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
+from analysis import study_arguments  # noqa: E402
 from ves_cosim.sweep.summary import read_table  # noqa: E402
 
 ROBOTS = {"puma560": "PUMA 560, joint 1", "doss": "DOSS, shoulder pitch"}
@@ -109,15 +109,10 @@ def plot(tables: dict[str, list[dict]], out: Path) -> Path:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--runs", type=Path, default=ROOT / "results" / "sweeps",
-                    help="the folder holding the sweeps' output folders (default results/sweeps)")
-    ap.add_argument("--out", type=Path, default=ROOT / "docs" / "figures", help="where the figure goes")
-    args = ap.parse_args(argv)
+    args = study_arguments(__doc__.split("\n")[0], argv)
     tables = {robot: read(args.runs, robot) for robot in ROBOTS}
     for robot, rows in tables.items():
         print("\n".join(report(robot, rows)))
-    args.out.mkdir(parents=True, exist_ok=True)
     print(f"figure: {plot(tables, args.out)}")
     return 0
 
