@@ -76,7 +76,10 @@ def classify(row: dict) -> tuple[str, str]:
     faithful = row.get("fidelity.faithful")
     if faithful in ("true", "false"):
         return ("faithful" if faithful == "true" else "unfaithful"), _fidelity_text(row)
-    return "ran", f"stable ({verdict or 'no prediction'})"
+    if verdict == "stable":
+        return "ran", f"predicted stable (growth {_number(row, 'stability'):+.3g} 1/s, margin " \
+                      f"x{_number(row, 'stability.critical_scale'):.3g} on the payload's mass properties)"
+    return "ran", f"no verdict ({verdict or 'no prediction'})"
 
 
 def _fidelity_text(row: dict) -> str:
