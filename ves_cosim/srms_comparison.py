@@ -387,8 +387,20 @@ class Row:
     snr: tuple | None = None   #: (over the first 15 s, over the residual) with a noise floor
 
 
-def figures(c: Case) -> Row:
-    w = c.time <= PEAK_WINDOW_S + 1e-9
+#: The fidelity goal of a faithful emulator (README 4.3): the worst peak ratio of the
+#: coordinates that count within PEAK_RATIO_GOAL, their lowest correlation at least
+#: CORRELATION_GOAL, the residual vibration's frequency within FREQUENCY_GOAL and its damping
+#: ratio within DAMPING_GOAL of the direct simulation's (relative errors).
+PEAK_RATIO_GOAL = (0.9, 1.1)
+CORRELATION_GOAL = 0.95
+FREQUENCY_GOAL = 0.02
+DAMPING_GOAL = 0.30
+
+
+def figures(c: Case, motion_end_s: float = MOTION_END_S, peak_window_s: float = PEAK_WINDOW_S) -> Row:
+    """The figures of merit of one case (module docstring); ``motion_end_s`` where the
+    residual vibration begins, ``peak_window_s`` the end of the peaks' window."""
+    w = c.time <= peak_window_s + 1e-9
     peaks = {k: np.abs(getattr(c, k)[w]).max(axis=0) for k in ("ves", "ves_actual", "direct", "reference")}
     sig = significant(peaks["direct"])
     ratio, corr, rms = [], [], []
@@ -402,19 +414,35 @@ def figures(c: Case) -> Row:
         rms.append(float(diff.max() / peaks["direct"][kind].max()))
     j = int(np.argmax(peaks["direct"][:3]))
     freq, damp = {}, {}
-    freq["direct"], damp["direct"] = dominant(c.time, c.direct[:, j])
+    freq["direct"], damp["direct"] = dominant(c.time, c.direct[:, j], motion_end_s)
     for k in ("ves", "reference"):
-        freq[k], damp[k] = dominant(c.time, getattr(c, k)[:, j], near_hz=freq["direct"])
+        freq[k], damp[k] = dominant(c.time, getattr(c, k)[:, j], motion_end_s, near_hz=freq["direct"])
     scale = peaks["direct"][:3].max()
     snr = None
     if c.floor is not None:
-        res = c.time > MOTION_END_S + RESIDUAL_SETTLE_S
+        res = c.time > motion_end_s + RESIDUAL_SETTLE_S
         snr = (_rms(c.ves[w, j]) / _rms(c.floor[w, j]), _rms(c.ves[res, j]) / _rms(c.floor[res, j]))
     return Row(c.name, c.n_modes,
                {k: (float(v[:3].max()), float(v[3:].max())) for k, v in peaks.items()},
                tuple(ratio), tuple(corr), tuple(rms), freq, damp,
                float(np.abs(c.direct[:, :3] - c.reference[:, :3]).max() / scale),
                float(np.abs(c.direct_coarse[:, :3] - c.direct[::10, :3]).max() / scale), snr)
+
+
+def goal_errors(row: Row) -> dict[str, float]:
+    """The figures the goal holds (worst peak ratio over both kinds, lowest correlation, the
+    residual's relative frequency and damping errors)."""
+    ratio = max(row.peak_ratio, key=lambda r: abs(math.log(r)) if r > 0 else math.inf)
+    return {"peak_ratio": float(ratio), "correlation": float(min(row.correlation)),
+            "frequency_error": row.frequency_hz["ves"] / row.frequency_hz["direct"] - 1.0,
+            "damping_error": row.damping["ves"] / row.damping["direct"] - 1.0}
+
+
+def meets_goal(row: Row) -> bool:
+    """Whether the case meets the goal of a faithful emulator (:data:`PEAK_RATIO_GOAL`, ...)."""
+    e = goal_errors(row)
+    return bool(PEAK_RATIO_GOAL[0] <= e["peak_ratio"] <= PEAK_RATIO_GOAL[1] and e["correlation"] >= CORRELATION_GOAL
+                and abs(e["frequency_error"]) <= FREQUENCY_GOAL and abs(e["damping_error"]) <= DAMPING_GOAL)
 
 
 def table(rows: list[Row]) -> str:

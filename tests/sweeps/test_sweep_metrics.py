@@ -95,3 +95,41 @@ def test_stability_columns_come_from_the_prediction_and_say_when_there_is_none()
                                     "critical_scale": None})
     assert na["st.verdict"] == "not applicable" and math.isnan(na["st"])
     assert stability_columns(metric, None)["st.verdict"] == "no scenario"
+
+
+def _emulation(amplitude=1.0, damping=0.015, frequency=0.3, rotation=2e-3):
+    """A 2 s turn (robot.q moving until 2 s), then a residual vibration: y and rz of the end
+    effector, as the direct simulation's ee.pose and as a VES's commanded platform pose
+    (home + the same motion; a rotation about z leaves the flange, on the z axis, in place)."""
+    t = np.arange(0.0, 30.0, 0.01)
+    w = 2 * np.pi * frequency
+    after = np.clip(t - 2.0, 0.0, None)
+    y = np.where(t < 2.0, 0.01 * t, 0.02 + amplitude * 0.02 * np.exp(-damping * w * after) * np.sin(w * after))
+    q = np.clip(t / 2.0, 0.0, 1.0)
+    zeros = np.zeros_like(t)
+    pose = {f"p[{i}]": v for i, v in enumerate((zeros, y, zeros + 1.0, zeros, zeros, rotation / 0.02 * y), 1)}
+    ee = {f"ee[{i}]": v for i, v in enumerate((zeros, y, zeros, zeros, zeros, rotation / 0.02 * y), 1)}
+    return t, pose, ee, q
+
+
+def test_fidelity_of_a_run_that_is_its_reference_meets_the_goal_and_a_damped_one_misses_it():
+    t, pose, ee, q = _emulation()
+    metric = Metric("fid", "fidelity", ("p",), options={"reference_variables": ["ee"], "still": ["q"]})
+    reference = Signals({"time": t, **ee})
+    same = compute(metric, Signals({"time": t, **pose, "q": q}), reference=reference)
+    assert same["fid"] == pytest.approx(1.0, abs=1e-12) and same["fid.correlation"] == pytest.approx(1.0, abs=1e-12)
+    assert abs(same["fid.frequency_error"]) < 1e-6 and abs(same["fid.damping_error"]) < 1e-4
+    assert same["fid.faithful"] is True
+    # the VES damping the residual four times as much, at 80 % of the amplitude
+    _, damped, _, _ = _emulation(amplitude=0.8, damping=0.06)
+    got = compute(metric, Signals({"time": t, **damped, "q": q}), reference=reference)
+    assert got["fid.damping_error"] == pytest.approx(3.0, rel=0.05)
+    assert abs(got["fid.frequency_error"]) < 0.005
+    assert 0.75 < got["fid"] < 0.95 and got["fid.faithful"] is False
+
+
+def test_the_motion_ends_when_the_still_variables_stop_changing():
+    from ves_cosim.sweep.fidelity import motion_end
+    t = np.arange(0.0, 10.0, 0.01)
+    assert motion_end(t, [np.clip(t, 0.0, 3.0), np.zeros_like(t)]) == pytest.approx(3.0)
+    assert motion_end(t, [np.zeros_like(t)]) == 0.0

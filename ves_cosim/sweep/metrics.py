@@ -20,6 +20,9 @@ and, optionally, ``after_s``: only the samples from that time on count. The kind
   |y - y_ref|, ``of = "rms"`` its RMS, on the run's time grid over the times both cover (the
   reference interpolated linearly); ``reference_variables`` name the reference's variables
   when they are not the same names, one per variable. The largest over the variables;
+- ``fidelity``: the report 4.3 comparison's figures of the run against the sweep's
+  reference run, the direct simulation of the same point (:mod:`.fidelity`: the worst peak
+  ratio, the lowest correlation, the residual's frequency and damping errors, the goal met);
 - ``stability``: the run's stability prediction (ves_cosim/stability.py, what ``ves-cosim
   stability`` prints and the run's manifest holds), made from the run's scenario before it
   runs, so a run that fails or stops has it too; no variables. Columns ``<name>`` (the least
@@ -38,12 +41,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-KINDS = ("peak", "max", "min", "mean", "rms", "final", "growth", "difference", "stability")
+KINDS = ("peak", "max", "min", "mean", "rms", "final", "growth", "difference", "fidelity", "stability")
 #: the kinds that take one variable only
-SINGLE = ("mean", "final")
+SINGLE = ("mean", "final", "fidelity")
+#: the kinds that compare the run with the sweep's reference run
+AGAINST_REFERENCE = ("difference", "fidelity")
 #: options each kind takes beyond ``variable(s)``, ``name``, ``kind`` and ``after_s``
 OPTIONS = {"growth": ("band_hz", "window_s", "settle_s", "floor"),
-           "difference": ("reference_variables", "of"), "peak": ("norm",), "rms": ("norm",)}
+           "difference": ("reference_variables", "of"), "peak": ("norm",), "rms": ("norm",),
+           "fidelity": ("reference_variables", "still")}
 #: the kinds that read no recorded variable
 UNRECORDED = ("stability",)
 
@@ -60,6 +66,9 @@ class Metric:
         """The summary-table columns this metric fills."""
         if self.kind == "growth":
             return [self.name, f"{self.name}.class", f"{self.name}.growing"]
+        if self.kind == "fidelity":
+            from .fidelity import columns
+            return columns(self.name)
         if self.kind == "stability":
             return [self.name] + [f"{self.name}.{c}" for c in ("verdict", "frequency_hz", "critical_scale")]
         return [self.name]
@@ -108,6 +117,12 @@ def compute(metric: Metric, run: Signals, tripped: bool = False, reference: Sign
         raise ValueError(f"no samples after t = {metric.after_s:g} s")
     if metric.kind == "difference":
         return {metric.name: _difference(metric, run, names, keep, reference)}
+    if metric.kind == "fidelity":
+        from . import fidelity
+        given = metric.options.get("reference_variables", fidelity.DEFAULT_REFERENCE)
+        ref_names = [n for v in given for n in _names(reference, v)] if reference is not None else []
+        still = [n for v in metric.options.get("still", []) for n in _names(run, v)]
+        return fidelity.compute(metric.name, run, reference, names, ref_names, still)
     values = [run[n][keep] for n in names]
     if metric.options.get("norm"):
         values = [np.sqrt(np.sum(np.square(values), axis=0))]

@@ -482,8 +482,8 @@ class _Reader:
                 if opt in t:
                     options[opt] = self._option(opt, t[opt], f"{where}.{opt}")
             after = self.number(t["after_s"], f"{where}.after_s") if "after_s" in t else None
-            if kind == "difference" and not has_reference:
-                self.add(f"{where}.kind", "a difference metric needs a [reference] run")
+            if kind in m.AGAINST_REFERENCE and not has_reference:
+                self.add(f"{where}.kind", f"a {kind} metric needs a [reference] run")
             if name is not None:
                 for c in m.Metric(name, kind, ()).columns():
                     if c in names:
@@ -519,8 +519,8 @@ class _Reader:
                 self.add(key, f"must be \"peak\" or \"rms\", got {v!r}")
                 return None
             return v
-        if not isinstance(v, list) or not v or not all(isinstance(x, str) for x in v):      # reference_variables
-            self.add(key, f"must be a list of the reference's variables, got {v!r}")
+        if not isinstance(v, list) or not v or not all(isinstance(x, str) for x in v):      # reference_variables, still
+            self.add(key, f"must be a list of the {'run' if opt == 'still' else 'reference'}'s variables, got {v!r}")
             return None
         return list(v)
 
@@ -646,9 +646,14 @@ class _Reader:
         from master.names import expand
         for i, metric in enumerate(sweep.metrics):
             given = metric.options.get("reference_variables")
-            if reference and metric.kind != "difference":
+            if metric.kind == "fidelity" and not given:
+                from .fidelity import DEFAULT_REFERENCE
+                given = DEFAULT_REFERENCE
+            if reference and metric.kind not in m.AGAINST_REFERENCE:
                 continue
             names, key = metric.variables, self.metric_keys[metric.name]
+            if not reference and metric.options.get("still"):
+                names = list(names) + list(metric.options["still"])
             if reference and given:
                 names, key = given, f"metrics[{i}].reference_variables"
             for v in names:
