@@ -83,7 +83,7 @@ def classify(row: dict) -> tuple[str, str]:
 
 
 def _fidelity_text(row: dict) -> str:
-    return (f"peak ratio {_number(row, 'fidelity.peak_ratio'):.3f}, correlation "
+    return (f"peak ratio {_number(row, 'fidelity'):.3f}, correlation "
             f"{_number(row, 'fidelity.correlation'):.3f}, frequency {_number(row, 'fidelity.frequency_error'):+.1%}, "
             f"damping {_number(row, 'fidelity.damping_error'):+.0%}")
 
@@ -127,7 +127,7 @@ def plot(robot: str, rows: list[dict], out: Path) -> Path:
                 x, y = times.index(float(r["motion_time"])), payloads.index(float(r["payload"]))
                 cls, _ = classify(r)
                 ax.add_patch(plt.Rectangle((x - 0.5, y - 0.5), 1, 1, color=CLASSES[cls]))
-                ratio, corr = _number(r, "fidelity.peak_ratio"), _number(r, "fidelity.correlation")
+                ratio, corr = _number(r, "fidelity"), _number(r, "fidelity.correlation")
                 if not math.isnan(ratio):
                     ax.text(x, y, f"{ratio:.2f}\n{corr:.2f}", ha="center", va="center", fontsize=7, color="white")
             ax.set_xlim(-0.5, len(times) - 0.5)

@@ -26,9 +26,9 @@ def _sweep(robot: str):
     ({"status": "stopped", "message": "stopped at t = 2 s: controller.safety.ok == false "
                                       "(controller.safety.code = 1 (velocity))"}, "outside the envelope"),
     ({"adc_peak": "32767"}, "outside the envelope"),
-    ({"fidelity.faithful": "true", "fidelity.peak_ratio": "1.02", "fidelity.correlation": "0.99",
+    ({"fidelity.faithful": "true", "fidelity": "1.02", "fidelity.correlation": "0.99",
       "fidelity.frequency_error": "0.01", "fidelity.damping_error": "0.1"}, "faithful"),
-    ({"fidelity.faithful": "false", "fidelity.peak_ratio": "0.7", "fidelity.correlation": "0.9",
+    ({"fidelity.faithful": "false", "fidelity": "0.7", "fidelity.correlation": "0.9",
       "fidelity.frequency_error": "0.01", "fidelity.damping_error": "2.0"}, "unfaithful"),
     ({}, "ran"),
 ])

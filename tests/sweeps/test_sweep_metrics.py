@@ -120,12 +120,14 @@ def test_fidelity_of_a_run_that_is_its_reference_meets_the_goal_and_a_damped_one
     assert same["fid"] == pytest.approx(1.0, abs=1e-12) and same["fid.correlation"] == pytest.approx(1.0, abs=1e-12)
     assert abs(same["fid.frequency_error"]) < 1e-6 and abs(same["fid.damping_error"]) < 1e-4
     assert same["fid.faithful"] is True
+    assert same["fid.translation"] == pytest.approx(1.0, abs=1e-12)
     # the VES damping the residual four times as much, at 80 % of the amplitude
     _, damped, _, _ = _emulation(amplitude=0.8, damping=0.06)
     got = compute(metric, Signals({"time": t, **damped, "q": q}), reference=reference)
     assert got["fid.damping_error"] == pytest.approx(3.0, rel=0.05)
     assert abs(got["fid.frequency_error"]) < 0.005
     assert 0.75 < got["fid"] < 0.95 and got["fid.faithful"] is False
+    assert 0.75 < got["fid.translation"] < 0.95 and got["fid.translation_correlation"] < 1.0
 
 
 def test_the_motion_ends_when_the_still_variables_stop_changing():

@@ -13,7 +13,10 @@ peaks over the whole run.
 Columns: ``<name>`` (the worst peak ratio VES / direct over the coordinates that count,
 translations and rotations), ``<name>.correlation`` (the lowest), ``<name>.frequency_error``
 and ``<name>.damping_error`` (the residual's dominant mode, VES / direct - 1) and
-``<name>.faithful`` (the goal met: :func:`ves_cosim.srms_comparison.meets_goal`).
+``<name>.faithful`` (the goal met: :func:`ves_cosim.srms_comparison.meets_goal`), and the
+translations' own peak ratio and correlation (``<name>.translation``,
+``<name>.translation_correlation``: the end effector's displacement, which study 1's 2 cm
+judges, apart from its rotation).
 """
 from __future__ import annotations
 
@@ -21,7 +24,7 @@ import numpy as np
 
 #: the reference's variable unless ``reference_variables`` says otherwise
 DEFAULT_REFERENCE = ["srms.ee.pose"]
-COLUMNS = ("correlation", "frequency_error", "damping_error", "faithful")
+COLUMNS = ("correlation", "frequency_error", "damping_error", "faithful", "translation", "translation_correlation")
 #: a still variable moves when it changes by more than this between records
 STILL_TOLERANCE = 1e-12
 
@@ -60,4 +63,5 @@ def compute(name: str, run, reference, pose: list[str], reference_pose: list[str
     e = goal_errors(row)
     return {name: float(e["peak_ratio"]), f"{name}.correlation": float(e["correlation"]),
             f"{name}.frequency_error": float(e["frequency_error"]), f"{name}.damping_error": float(e["damping_error"]),
-            f"{name}.faithful": meets_goal(row)}
+            f"{name}.faithful": meets_goal(row), f"{name}.translation": float(row.peak_ratio[0]),
+            f"{name}.translation_correlation": float(row.correlation[0])}
