@@ -129,7 +129,8 @@ def plot(robot: str, rows: list[dict], out: Path) -> Path:
                 ax.add_patch(plt.Rectangle((x - 0.5, y - 0.5), 1, 1, color=CLASSES[cls]))
                 ratio, corr = _number(r, "fidelity"), _number(r, "fidelity.correlation")
                 if not math.isnan(ratio):
-                    ax.text(x, y, f"{ratio:.2f}\n{corr:.2f}", ha="center", va="center", fontsize=7, color="white")
+                    ax.text(x, y, f"{ratio:.2f}\n{corr:.2f}", ha="center", va="center", fontsize=7,
+                            color="black" if cls in ("unfaithful", "ran") else "white")
             ax.set_xlim(-0.5, len(times) - 0.5)
             ax.set_ylim(-0.5, len(payloads) - 0.5)
             ax.set_xticks(range(len(times)), [f"{t:g}" for t in times])

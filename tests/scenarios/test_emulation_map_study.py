@@ -59,3 +59,45 @@ def test_each_point_is_paired_with_the_direct_run_of_the_same_motion_payload_and
         assert direct["instances"]["srms"]["parameters"]["modal.configuration"] == \
             ves["instances"]["controller"]["parameters"]["modal.configuration"]
         assert direct["simulation"]["stop"] == ves["simulation"]["stop"] == pytest.approx(p.columns["motion_time"] + 8)
+
+
+def _run(robot: str, out, points=None) -> list[dict]:
+    options = ["--points", ",".join(map(str, points))] if points is not None else []
+    path = ROOT / "sweeps" / f"emulation_map_{robot}.toml"
+    assert main(["sweep", str(path), "--out", str(out), "-q", "--no-plots", "--workers", "2", *options]) == 0
+    return read_table(out / "summary.csv")
+
+
+@pytest.mark.slow
+def test_the_compensation_brings_the_doss_capture_turn_to_the_direct_runs_damping(tmp_path):
+    """The reduced grid: DOSS on the capture configuration, the report's 5 s turn, as built
+    and compensated, each against its direct run: both predicted stable, inside the envelope;
+    as built the VES damps the residual several times too much (README 4.3), compensated
+    within the goal's 30 %, and it follows the direct run more closely."""
+    sweep = _sweep("doss")
+    picks = [p.index for p in sweep.points() if p.columns["controller.modal.configuration"] == "capture"
+             and p.columns["motion_time"] == 5.0 and p.columns["payload"] == 0.0]
+    rows = {r["case"]: r for r in _run("doss", tmp_path, picks)}
+    script = load_analysis("emulation_map")
+    for r in rows.values():
+        assert r["status"] == "ok" and r["stability.verdict"] == "stable", r
+        assert script.classify(r)[0] in ("faithful", "unfaithful")
+    built, compensated = rows["as built"], rows["compensated"]
+    assert float(built["fidelity.damping_error"]) > 2.0
+    assert abs(float(compensated["fidelity.damping_error"])) < 0.3
+    assert float(compensated["fidelity.correlation"]) > float(built["fidelity.correlation"])
+    assert abs(float(compensated["fidelity"]) - 1) < abs(float(built["fidelity"]) - 1)
+
+
+@pytest.mark.study
+def test_every_point_of_both_maps_is_accounted_for_classed_and_drawn(tmp_path):
+    script = load_analysis("emulation_map")
+    for robot in ROBOTS:
+        rows = _run(robot, tmp_path / f"emulation_map_{robot}")
+        assert len(rows) == len(_sweep(robot).points())
+        classes = [script.classify(r)[0] for r in rows]
+        assert set(classes) <= set(script.CLASSES) and "failed" not in classes, \
+            [r["message"] for r in rows if r["status"] not in ("ok", "stopped")]
+    assert script.main(["--runs", str(tmp_path), "--out", str(tmp_path / "figures")]) == 0
+    for robot in ROBOTS:
+        assert (tmp_path / "figures" / f"study_emulation_map_{robot}.png").stat().st_size > 0
