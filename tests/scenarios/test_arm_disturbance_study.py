@@ -97,3 +97,25 @@ def test_every_point_of_both_studies_is_accounted_for_and_read(tmp_path):
         motion_times = sorted({float(r["motion_time"]) for r in rows})
         for times in passes.values():
             assert sorted(times) == motion_times[:len(times)], passes
+
+
+@pytest.mark.slow
+def test_three_points_recomputed_by_single_runs_of_their_scenarios_give_the_same_metrics(tmp_path):
+    """`ves-cosim run` of three points' scenarios (written out as files), their peaks taken
+    from results.csv by hand: the same numbers as the sweep's summary."""
+    sweep = _sweep("puma560")
+    want = [("capture", 1.0, 2.5), ("deploy", 5.0, 0.0), ("low_hover", 10.0, 1.25)]
+    picks = [i for c, t, m in want for i in _pick(sweep, **{"srms.modal.configuration": c, "motion_time": t,
+                                                              "robot.payload.mass": m})]
+    assert len(picks) == 3
+    rows = {int(r["index"]): r for r in _run("puma560", tmp_path / "sweep", picks)}
+    for index in picks:
+        path = sweep.spec_of(sweep.points()[index]).write(tmp_path / f"point_{index}.toml")
+        out = tmp_path / f"run_{index}"
+        assert main(["run", str(path), "--out", str(out), "--no-plots", "-q"]) == 0
+        data = np.genfromtxt(out / "results.csv", delimiter=",", names=True, deletechars="")
+        pose = np.column_stack([data[f"srms.ee.pose[{i}]"] for i in range(1, 7)])
+        assert float(rows[index]["translation_peak"]) == pytest.approx(np.max(np.linalg.norm(pose[:, :3], axis=1)),
+                                                                     rel=1e-12)
+        assert float(rows[index]["rotation_peak"]) == pytest.approx(np.max(np.linalg.norm(pose[:, 3:], axis=1)),
+                                                                  rel=1e-12)
