@@ -3,11 +3,13 @@ the classes every point falls in, the sweep's points paired with their direct ru
 reduced grid run end to end."""
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from conftest import ROOT, load_analysis
 from ves_cosim.cli import main
 from ves_cosim.sweep import read_sweep
+from ves_cosim.sweep.metrics import Signals, compute
 from ves_cosim.sweep.summary import read_table
 
 ROBOTS = ("puma560", "doss")
@@ -69,17 +71,37 @@ def _run(robot: str, out, points=None) -> list[dict]:
 
 
 @pytest.mark.slow
-def test_the_compensation_brings_the_doss_capture_turn_to_the_direct_runs_damping(tmp_path):
+def test_the_compensation_brings_the_doss_capture_turn_to_the_direct_runs_damping_and_single_runs_agree(tmp_path):
     """The reduced grid: DOSS on the capture configuration, the report's 5 s turn, as built
-    and compensated, each against its direct run: both predicted stable, inside the envelope;
+    and compensated (and compensated with 20 kg), each against its direct run, recomputed by
+    single runs of the three points' scenarios: predicted stable, inside the envelope;
     as built the VES damps the residual several times too much (README 4.3), compensated
     within the goal's 30 %, and it follows the direct run more closely."""
     sweep = _sweep("doss")
     picks = [p.index for p in sweep.points() if p.columns["controller.modal.configuration"] == "capture"
-             and p.columns["motion_time"] == 5.0 and p.columns["payload"] == 0.0]
-    rows = {r["case"]: r for r in _run("doss", tmp_path, picks)}
+             and p.columns["motion_time"] == 5.0
+             and (p.columns["payload"] == 0.0 or p.columns["case"] == "compensated")]
+    assert len(picks) == 3
+    table = _run("doss", tmp_path / "sweep", picks)
+    rows = {r["case"]: r for r in table if float(r["payload"]) == 0.0}
+    # recomputed from single runs of the points' scenarios and their direct runs, written out as files
+    for index in picks:
+        point = sweep.points()[index]
+        row = next(r for r in table if int(r["index"]) == index)
+        results = {}
+        for what, spec in (("ves", sweep.spec_of(point)), ("direct", sweep.reference_of(point))):
+            path = spec.write(tmp_path / f"{what}_{index}.toml")
+            assert main(["run", str(path), "--out", str(tmp_path / f"{what}_{index}"), "--no-plots", "-q"]) == 0
+            data = np.genfromtxt(tmp_path / f"{what}_{index}" / "results.csv", delimiter=",", names=True,
+                                 deletechars="")
+            results[what] = Signals({n: data[n] for n in data.dtype.names})
+        got = compute(next(m for m in sweep.metrics if m.kind == "fidelity"), results["ves"],
+                      reference=results["direct"])
+        for column, value in got.items():
+            assert str(value).lower() == row[column] if isinstance(value, bool) else \
+                float(row[column]) == pytest.approx(value, rel=1e-9), column
     script = load_analysis("emulation_map")
-    for r in rows.values():
+    for r in table:
         assert r["status"] == "ok" and r["stability.verdict"] == "stable", r
         assert script.classify(r)[0] in ("faithful", "unfaithful")
     built, compensated = rows["as built"], rows["compensated"]
