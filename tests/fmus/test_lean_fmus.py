@@ -89,3 +89,18 @@ def test_an_fmus_archive_holds_no_module_of_another_component(tmp_path):
             if component != "probe":
                 assert b"hang_at_step" not in text and b"crash_at_step" not in text
             assert {p.relative_to(COMPONENTS_DIR).as_posix() for p in pythonfmu.source_files(component)} == carried
+
+
+def test_the_fmus_that_read_modal_data_carry_the_built_in_configurations(tree):
+    """The srms plant and the controller's admittance read the same modal data files
+    (components/modal/configurations/, a data folder of an imported module): both FMUs
+    carry every one, and an edit of one rebuilds the FMUs carrying it and no other."""
+    from components.modal.structure import CONFIGURATIONS, MODES_DIR
+    files = {MODES_DIR / f"{name}.toml" for name in CONFIGURATIONS}
+    assert sorted(p.name for p in MODES_DIR.glob("*.toml")) == sorted(p.name for p in files)
+    for component in ("controller", "srms"):
+        assert files <= set(pythonfmu.source_files(component)), component
+    changed = touched(tree, "modal/configurations/unberth.toml")
+    carrying = {c for c in COMPONENTS if tree / "modal/configurations/unberth.toml" in pythonfmu.source_files(c, tree)}
+    assert changed == carrying
+    assert {"controller", "srms"} <= changed and not changed & {"actuators", "robot", "sensor", "payload", "probe"}
