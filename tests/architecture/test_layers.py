@@ -12,6 +12,8 @@ import pytest
 
 from conftest import ROOT
 
+from ves_cosim.builders.closure import from_module
+
 #: Helpers every adapter may use besides its own package (docs/ARCHITECTURE.md).
 ADAPTER_HELPERS = {"components.fmu_adapter", "components.frames", "components.stewart.mounting",
                    "components.stewart.fmu_support", "components.datafile", "components.facts",
@@ -37,11 +39,7 @@ def imports_of(path: Path) -> set[str]:
         if isinstance(node, ast.Import):
             found.update(a.name for a in node.names)
         elif isinstance(node, ast.ImportFrom):
-            if node.level:
-                base = package[:len(package) - node.level + 1]
-                module = ".".join(base + ([node.module] if node.module else []))
-            else:
-                module = node.module or ""
+            module = from_module(node, package)
             # "from . import x" names modules: count each
             found.update(f"{module}.{a.name}" if not node.module else module for a in node.names)
     return {m for m in found if m.split(".")[0] in PROJECT_PACKAGES}

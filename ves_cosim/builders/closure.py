@@ -68,6 +68,15 @@ def _statements(path: Path, pattern: re.Pattern) -> ast.Module:
     return _PARSED[key]
 
 
+def from_module(node: ast.ImportFrom, package: list[str]) -> str:
+    """The absolute name of the module a ``from ... import`` reads, its dots resolved
+    against ``package`` (the parts of the importing file's package)."""
+    if not node.level:
+        return node.module or ""
+    base = package[:len(package) - node.level + 1]
+    return ".".join(base + ([node.module] if node.module else []))
+
+
 def imports_of(path: Path, root: Path) -> set[str]:
     """The ``components`` modules a file imports (relative imports resolved; ``from X
     import y`` counts ``X.y`` too where that is a module)."""
@@ -80,11 +89,7 @@ def imports_of(path: Path, root: Path) -> set[str]:
         if isinstance(node, ast.Import):
             found.update(a.name for a in node.names)
         elif isinstance(node, ast.ImportFrom):
-            if node.level:
-                base = package[:len(package) - node.level + 1]
-                module = ".".join(base + ([node.module] if node.module else []))
-            else:
-                module = node.module or ""
+            module = from_module(node, package)
             if node.module:
                 found.add(module)
             found.update(f"{module}.{a.name}" for a in node.names)
