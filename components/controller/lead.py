@@ -31,6 +31,12 @@ alone never asks a valve for more than its saturated current). A leg that follow
 command moves at the speed K_L E whether led or not, so in steady following the lead moves
 the error's timing, not its size.
 
+The scheme is the phase lead of Qi, Gao, Zhao, Wang and Ren ("Low-order model based
+divergence compensation for hardware-in-the-loop simulation of space discrete contact",
+J. Intell. Robot. Syst., 2016: a second-order lead of the position command from a
+third-order model of the motion simulator), here with the legs' own model (report 2.4) and
+the command's exact rates instead of a differentiated command.
+
 The compensations' estimate of the platform's response (:func:`.emulation.platform_response`)
 then models the legs under the lead, :func:`transfer` giving the lead as a transfer function
 of the pose in one direction's gain.

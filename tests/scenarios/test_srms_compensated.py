@@ -1,0 +1,131 @@
+"""The faithful emulator (docs/compensation.md): the eight report 4.3 cases with the legs'
+lag compensated (``scenarios/srms_<case>_ves_compensated.toml``) against the direct
+simulation, held to the goal, each predicted stable; and a deliberately over-tuned
+compensation, predicted unstable, refused by ``run --strict`` and growing when run.
+
+The goal (the comparison's definitions, ves_cosim/srms_comparison.py): peak ratio within
+0.9-1.1 and correlation at least 0.95 over the significant coordinates (translation and
+rotation), the residual's fitted frequency within 2 % and damping ratio within 30 % of the
+direct simulation's. The DOSS cases run with the sensor's noise as on the hardware, the
+PUMA 560 cases without it. It supersedes test_srms_fidelity.py's looser goal (0.8-1.25,
+0.9) for these scenarios; the VES runs are read from their goldens, the direct simulation
+runs (about 20 s a case).
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import master
+from master.errors import StopConditionMet
+from master.spec import ScenarioSpec
+from components.stability.envelope import envelope_growth
+from ves_cosim import srms_comparison as sc
+from ves_cosim.cli import main
+from ves_cosim.stability import predict
+
+pytestmark = pytest.mark.slow
+
+CASES = ("unberth_doss", "low_hover_doss", "deploy_doss", "capture_doss",
+         "unberth_puma560", "low_hover_puma560", "deploy_puma560", "capture_puma560")
+PEAK_RATIO = (0.9, 1.1)
+CORRELATION = 0.95
+FREQUENCY_RTOL = 0.02
+DAMPING_RTOL = 0.30
+
+#: cases out of reach after the tuning, with what limits them (docs/compensation.md, section 3)
+OUT_OF_REACH: dict[str, str] = {
+    "unberth_puma560": "the residual damping 0.0244 against the direct 0.0169 (+44 %) at gain_scale 0.8 (peaks "
+                       "1.04, 0.96, correlations 0.962, 0.974, frequency +0.9 % meet the goal): more lead "
+                       "loses the loop (predicted unstable at 0.72), the stability margin limits it",
+    "low_hover_puma560": "quantization: correlation 0.92 and frequency +5.1 % (damping 0.053 against 0.017); "
+                         "with the legs', D/A and command quantization off the same run gives 0.993, +0.8 %",
+    "deploy_puma560": "peak ratio 1.11 (correlation 0.991, frequency +1.1 %, damping +7 %): the PUMA 560's "
+                      "sub-millimetre motion is a few transducer counts, and the peaks swing by 0.1 with the "
+                      "tuning (0.90 at 1.25, 1.11 at 1.1)",
+}
+
+
+def _param(case):
+    why = OUT_OF_REACH.get(case)
+    return pytest.param(case, marks=[pytest.mark.xfail(reason=why, strict=True)] if why else [], id=case)
+
+
+@pytest.mark.parametrize("case", [_param(c) for c in CASES])
+def test_the_compensated_ves_moves_as_the_arm_would(case):
+    row = sc.figures(sc.simulate(case, variant="compensated"))
+    for kind, ratio, corr in zip(("translation", "rotation"), row.peak_ratio, row.correlation):
+        assert PEAK_RATIO[0] <= ratio <= PEAK_RATIO[1], (case, kind, "peak ratio", ratio)
+        assert corr >= CORRELATION, (case, kind, "correlation", corr)
+    f, z = row.frequency_hz, row.damping
+    assert f["ves"] == pytest.approx(f["direct"], rel=FREQUENCY_RTOL), (case, "frequency", f)
+    assert z["ves"] == pytest.approx(z["direct"], rel=DAMPING_RTOL), (case, "damping", z)
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_every_compensated_case_is_predicted_stable_with_a_margin(case):
+    prediction = predict(master.load(sc.ves_path(case, variant="compensated")))
+    assert prediction.status == "stable", str(prediction)
+    assert prediction.worse.growth_per_s < 0
+    # the margin (the payload scale at which the loop is lost, found apart from the
+    # verdict) agrees with it: beyond the payload the case carries
+    assert prediction.critical_scale > 1.0, str(prediction)
+
+
+#: over-tuned: the lead's and the estimate's model of the legs three times too slow, so the
+#: commands lead by about three times the legs' lag (docs/compensation.md)
+OVER_TUNED = {"instances.controller.parameters.compensate.leg_model.gain_scale": 0.3, "simulation.stop": 4.0}
+
+
+def test_an_over_tuned_compensation_is_predicted_unstable_refused_and_grows(tmp_path, capsys):
+    spec = ScenarioSpec.from_file(sc.ves_path("unberth_doss", variant="compensated"))
+    path = spec.with_overrides(OVER_TUNED, name="over_tuned").write(tmp_path / "over_tuned.toml")
+    assert main(["stability", str(path)]) == 6
+    assert "verdict: UNSTABLE" in capsys.readouterr().out
+    prediction = predict(master.load(path))
+    assert prediction.worse.growth_per_s > 1.0
+    # the committed tuning is stable: the over-tuning is what loses the loop
+    assert predict(master.load(sc.ves_path("unberth_doss", variant="compensated"))).status == "stable"
+    refused = tmp_path / "strict"
+    assert main(["run", str(path), "--strict", "--out", str(refused), "-q", "--no-plots"]) == 6
+    assert "refused (--strict" in capsys.readouterr().err
+    assert not refused.exists()
+    # run anyway: the oscillation at the predicted mode grows until the leg-speed check trips
+    try:
+        master.simulate(path)
+        pytest.fail("the over-tuned emulation ran to its end")
+    except StopConditionMet as exc:
+        r = exc.results
+    assert r["controller.safety.code"][-1] == 1          # velocity
+    f = prediction.worse.frequency_hz
+    band = (0.75 * f, 1.25 * f)
+    for i in (2, 3):
+        g = envelope_growth(r["time"], r[f"controller.command.pose[{i}]"], band_hz=band, window_s=0.25,
+                            settle_s=0.1, tripped=True)
+        assert g.kind == "tripped" and g.rate_per_s > 1.0, (i, g.rate_per_s)
+        assert g.envelope[-2:].max() > 10 * g.envelope[:2].min(), (i, g.envelope)
+
+
+#: the robustness the tuning leaves (docs/compensation.md, section 5)
+NOT_ROBUST = {"unberth_puma560": "tuned to 0.8 for its damping, its margin is 1.32 x the payload: the model "
+                                 "20 % slower (0.64) is predicted unstable (+0.059 1/s at 0.78 Hz)"}
+
+
+@pytest.mark.study
+@pytest.mark.parametrize("case", [pytest.param(c, marks=[pytest.mark.xfail(reason=NOT_ROBUST[c], strict=True)]
+                                               if c in NOT_ROBUST else [], id=c) for c in CASES])
+def test_every_case_stays_predicted_stable_with_its_legs_model_wrong(case):
+    # sweeps/compensation_robustness.toml's grid (the model's gains x0.8-1.2 of the tuned
+    # ones, its delay -10 to +10 ms), applied to each case's own tuning
+    import tomllib
+    from conftest import ROOT
+    from ves_cosim.sweep import read_sweep
+    path = sc.ves_path(case, variant="compensated")
+    tuned = tomllib.loads(path.read_text())["instances"]["controller"]["parameters"]["compensate.leg_model.gain_scale"]
+    spec = ScenarioSpec.from_file(path)
+    for point in read_sweep(ROOT / "sweeps" / "compensation_robustness.toml").points():
+        gain, delay = point.columns["model_gain"], point.columns["controller.compensate.leg_model.delay"]
+        variant = spec.with_overrides({"instances.controller.parameters.compensate.leg_model.gain_scale": gain * tuned,
+                                       "instances.controller.parameters.compensate.leg_model.delay": delay})
+        prediction = predict(master.load(variant))
+        assert prediction.status == "stable", (case, point.describe(), str(prediction))
