@@ -9,7 +9,9 @@ feedback adds damping and the peaks fall to 0.66-0.87 of the direct ones (README
 the robot carried in the admittance's augmented modal mass (``compensate.robot``) the
 four DOSS cases and the PUMA 560's low hover meet it; the other three PUMA cases miss
 (their sub-millimetre motion is where the gravity-compensation leak and the sensor noise
-weigh most, README), so they are not held here.
+weigh most, README), so they are not held here. The stricter goal of the compensated
+emulation (the legs' lag compensated too, scenarios/srms_<case>_ves_compensated.toml) is
+test_srms_compensated.py's.
 """
 from __future__ import annotations
 
