@@ -22,7 +22,7 @@ def _help(argv: list[str], capsys) -> str:
 def test_help_describes_every_option_in_both_entries(capsys):
     options = [a for a in srms_command.parser()._actions if a.dest != "help"]
     assert {o for a in options for o in a.option_strings} == {
-        "--cases", "--run", "--set", "--out", "--scenarios", "-q", "--quiet"}
+        "--cases", "--run", "--set", "--variant", "--noise-floor", "--out", "--scenarios", "-q", "--quiet"}
     assert all(a.help and len(a.help) > 20 for a in options)
     for argv in (["srms-compare", "--help"], ["--help"]):
         text = " ".join(_help(argv, capsys).split())
