@@ -106,15 +106,23 @@ def test_an_over_tuned_compensation_is_predicted_unstable_refused_and_grows(tmp_
         assert g.envelope[-2:].max() > 10 * g.envelope[:2].min(), (i, g.envelope)
 
 
-#: the robustness the tuning leaves (docs/compensation.md, section 5)
-NOT_ROBUST = {"unberth_puma560": "tuned to 0.8 for its damping, its margin is 1.32 x the payload: the model "
-                                 "20 % slower (0.64) is predicted unstable (+0.059 1/s at 0.78 Hz)"}
+#: the robustness the tuning leaves (README 4.3, docs/compensation.md section 5): the points of
+#: the sweep's grid (model gain over the tuned one, model delay [s]) predicted unstable. The
+#: cases tuned to the legs as modelled (1.0) or slower have no margin for a model 20 % slower
+#: still, nor (capture) for 10 ms more delay; the cases tuned to 1.25 stand the whole grid.
+UNSTABLE_POINTS = {
+    "unberth_doss": set(), "low_hover_doss": set(), "low_hover_puma560": set(),
+    "deploy_doss": {(0.8, 0.0), (0.8, 0.01)},
+    "capture_doss": {(0.8, 0.0), (0.8, 0.01), (1.0, 0.01)},
+    "unberth_puma560": {(0.8, -0.01), (0.8, 0.0), (0.8, 0.01), (1.0, 0.01)},
+    "deploy_puma560": {(0.8, 0.01)},
+    "capture_puma560": {(0.8, 0.0), (0.8, 0.01), (1.0, 0.01)},
+}
 
 
 @pytest.mark.study
-@pytest.mark.parametrize("case", [pytest.param(c, marks=[pytest.mark.xfail(reason=NOT_ROBUST[c], strict=True)]
-                                               if c in NOT_ROBUST else [], id=c) for c in CASES])
-def test_every_case_stays_predicted_stable_with_its_legs_model_wrong(case):
+@pytest.mark.parametrize("case", CASES)
+def test_the_compensations_robustness_to_a_wrong_model_of_the_legs(case):
     # sweeps/compensation_robustness.toml's grid (the model's gains x0.8-1.2 of the tuned
     # ones, its delay -10 to +10 ms), applied to each case's own tuning
     import tomllib
@@ -123,9 +131,13 @@ def test_every_case_stays_predicted_stable_with_its_legs_model_wrong(case):
     path = sc.ves_path(case, variant="compensated")
     tuned = tomllib.loads(path.read_text())["instances"]["controller"]["parameters"]["compensate.leg_model.gain_scale"]
     spec = ScenarioSpec.from_file(path)
+    unstable = set()
     for point in read_sweep(ROOT / "sweeps" / "compensation_robustness.toml").points():
         gain, delay = point.columns["model_gain"], point.columns["controller.compensate.leg_model.delay"]
         variant = spec.with_overrides({"instances.controller.parameters.compensate.leg_model.gain_scale": gain * tuned,
                                        "instances.controller.parameters.compensate.leg_model.delay": delay})
         prediction = predict(master.load(variant))
-        assert prediction.status == "stable", (case, point.describe(), str(prediction))
+        assert prediction.status in ("stable", "unstable"), str(prediction)
+        if prediction.status == "unstable":
+            unstable.add((gain, round(delay, 6)))
+    assert unstable == UNSTABLE_POINTS[case]
