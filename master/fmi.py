@@ -16,6 +16,7 @@ import math
 import re
 import shutil
 from pathlib import Path
+from typing import Callable, Protocol
 
 import fmpy
 from fmpy import read_model_description
@@ -180,8 +181,36 @@ def fmi_function(fmu: "FmuFile", what: str) -> str:
     return ("fmi2" if fmu.fmi_version == "2.0" else "fmi3") + FUNCTIONS[what]
 
 
+class Instance(Protocol):
+    """What the execution uses of an FMU instance, in the master's process
+    (:class:`FmuInstance`) or hosted in a process of its own (:class:`.proxy.ProxyInstance`):
+    one vocabulary for both. Every call raises ``SimulationError`` on failure."""
+
+    fmu: FmuFile
+    name: str
+    time: float | None       #: the time its last step ended at (its start before the first)
+
+    def instantiate(self) -> None: ...
+
+    def enter_initialization(self, start: float, stop: float) -> None: ...
+
+    def exit_initialization(self) -> None: ...
+
+    def set(self, variables: list[Variable], values: list) -> None: ...
+
+    def port(self, variables: list[Variable]) -> "Port":
+        """A bound buffer for a fixed list of same-typed variables (``get``, ``put``)."""
+
+    def stepper(self) -> Callable[[float, float], None]:
+        """``step(t, h)``; raises :class:`.TerminateRequest` when the FMU asks to end."""
+
+    def close(self) -> None:
+        """Terminate and free, on any path (safe to call twice)."""
+
+
 class FmuInstance:
-    """One instantiated co-simulation slave. All calls raise ``SimulationError`` on failure."""
+    """One instantiated co-simulation slave in the master's process (:class:`Instance`).
+    All calls raise ``SimulationError`` on failure."""
 
     def __init__(self, fmu: FmuFile, name: str):
         self.fmu = fmu
@@ -281,16 +310,14 @@ class FmuInstance:
         fixed-step master cannot shorten a communication step), so FMI 3.0 forbids it."""
         slave = self._slave
         comp = slave.component
+        outcome = self.step_outcome
         if self.fmu.fmi_version == "2.0":
             raw = slave._functions["fmi2DoStep"]
 
             def step(t: float, h: float) -> None:
                 status = raw(comp, t, h, 1)
                 if status > 1:
-                    if status == 2 and self._fmi2_terminated():
-                        self.time = self._fmi2_last_successful_time(t + h)
-                        raise TerminateRequest(self.name, t, t + h, self.time)
-                    self.failed("fmi2DoStep", status, "step", t)
+                    outcome(t, h, status)
                 self.time = t + h
             return step
         raw = slave._functions["fmi3DoStep"]
@@ -300,18 +327,41 @@ class FmuInstance:
 
         def step3(t: float, h: float) -> None:
             status = raw(comp, t, h, True, *refs)
-            if terminate.value and status <= 2:
-                self.time = last.value if math.isfinite(last.value) and last.value <= t + h else t + h
-                raise TerminateRequest(self.name, t, t + h, self.time)
-            if status > 1:
-                self.failed("fmi3DoStep", status, "step", t)
-            if early.value and last.value < t + h - 1e-12 * max(1.0, abs(t + h)):
-                raise SimulationError(self.name, f"fmi3DoStep returned early (earlyReturn, last successful "
-                                      f"time {last.value:.9g} s) without asking to terminate; the master "
-                                      "instantiated it with earlyReturnAllowed = false, so FMI 3.0 does not "
-                                      "allow that", t)
+            if status > 1 or terminate.value or early.value:
+                outcome(t, h, status, terminate.value, early.value, last.value)
             self.time = t + h
         return step3
+
+    def step_address(self) -> int:
+        """The address of fmi2DoStep / fmi3DoStep (after instantiation; the compiled loop
+        calls it and hands what :meth:`step_outcome` judges back)."""
+        name = "fmi2DoStep" if self.fmu.fmi_version == "2.0" else "fmi3DoStep"
+        return ctypes.cast(self._slave._functions[name], ctypes.c_void_p).value
+
+    def step_outcome(self, t: float, h: float, status: int, terminate: bool = False, early: bool = False,
+                     last: float = 0.0) -> None:
+        """Judge a step from ``t`` by ``h`` that returned ``status`` (and, FMI 3.0, the flags
+        ``terminateSimulation``, ``earlyReturn`` and ``lastSuccessfulTime``); returns for a
+        step that succeeded."""
+        if self.fmu.fmi_version == "2.0":
+            if status > 1:
+                if status == 2 and self._fmi2_terminated():
+                    self.time = self._fmi2_last_successful_time(t + h)
+                    raise TerminateRequest(self.name, t, t + h, self.time)
+                self.failed("fmi2DoStep", status, "step", t)
+            self.time = t + h
+            return
+        if terminate and status <= 2:
+            self.time = last if math.isfinite(last) and last <= t + h else t + h
+            raise TerminateRequest(self.name, t, t + h, self.time)
+        if status > 1:
+            self.failed("fmi3DoStep", status, "step", t)
+        if early and last < t + h - 1e-12 * max(1.0, abs(t + h)):
+            raise SimulationError(self.name, f"fmi3DoStep returned early (earlyReturn, last successful "
+                                  f"time {last:.9g} s) without asking to terminate; the master "
+                                  "instantiated it with earlyReturnAllowed = false, so FMI 3.0 does not "
+                                  "allow that", t)
+        self.time = t + h
 
     def _fmi2_terminated(self) -> bool:
         """fmi2GetBooleanStatus(fmi2Terminated), false if the FMU cannot say."""
@@ -512,6 +562,9 @@ class Port:
         slave = inst._slave
         comp = slave.component
         raw_get, raw_set = slave._functions[self._get_name], slave._functions[self._set_name]
+        #: the C addresses of the get and set functions (the compiled loop calls them)
+        self.get_address = ctypes.cast(raw_get, ctypes.c_void_p).value
+        self.set_address = ctypes.cast(raw_set, ctypes.c_void_p).value
         get_name, set_name = self._get_name, self._set_name
         if inst.fmu.fmi_version == "2.0":
             def get():

@@ -13,7 +13,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy import signal
 
 from .. import filters as _flt
 from ..units import INCH_M
@@ -271,7 +270,7 @@ def actuator_discretization(tau_s: float, dt_s: float) -> tuple[np.ndarray, np.n
     """
     A = np.array([[0.0, 1.0], [0.0, -1.0 / tau_s]])
     B = np.array([[0.0], [1.0 / tau_s]])
-    Ad, Bd, *_ = signal.cont2discrete((A, B, np.eye(2), np.zeros((2, 1))), dt_s, method="zoh")
+    Ad, Bd = _flt.zoh(A, B, dt_s)
     Ad = np.array(Ad, dtype=float)
     Bd = np.array(Bd[:, 0], dtype=float)
     Ad.setflags(write=False)
