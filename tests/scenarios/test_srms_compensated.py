@@ -28,10 +28,9 @@ pytestmark = pytest.mark.slow
 
 CASES = ("unberth_doss", "low_hover_doss", "deploy_doss", "capture_doss",
          "unberth_puma560", "low_hover_puma560", "deploy_puma560", "capture_puma560")
-PEAK_RATIO = (0.9, 1.1)
-CORRELATION = 0.95
-FREQUENCY_RTOL = 0.02
-DAMPING_RTOL = 0.30
+# the goal of a faithful emulator, as the comparison states it
+PEAK_RATIO, CORRELATION = sc.PEAK_RATIO_GOAL, sc.CORRELATION_GOAL
+FREQUENCY_RTOL, DAMPING_RTOL = sc.FREQUENCY_GOAL, sc.DAMPING_GOAL
 
 #: cases out of reach after the tuning, with what limits them (docs/compensation.md, section 3)
 OUT_OF_REACH: dict[str, str] = {
