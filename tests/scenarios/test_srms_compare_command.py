@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import re
-from argparse import Namespace
 
 import pytest
 
@@ -51,8 +50,7 @@ def test_a_set_naming_no_instance_is_refused(tmp_path, capsys):
 @pytest.mark.slow
 def test_a_case_with_its_progress_and_output_folder_and_the_readme_row(tmp_path, capsys):
     out = tmp_path / "cmp"
-    args = Namespace(cases=["unberth_doss"], run=False, overrides=[], out=out, scenarios=sc.SCENARIO_DIR,
-                     quiet=False)
+    args = srms_command.parser().parse_args(["--cases", "unberth_doss", "--out", str(out)])   # the command's own
     assert sc.compare_cases(args, progress=True) == 0
     captured = capsys.readouterr()
     err = captured.err

@@ -20,7 +20,10 @@ import pytest
 from ves_cosim import srms_comparison as sc
 
 ROBOT_IN_THE_MODAL_MASS = (("controller", "compensate.robot", True),)
-MEETS_THE_GOAL = ("unberth_doss", "low_hover_doss", "deploy_doss", "capture_doss", "low_hover_puma560")
+#: the cases that meet it (the four DOSS cases and the PUMA 560's low hover); one of them is held
+#: here, since test_srms_compensated.py holds all eight to the stricter goal of the full
+#: compensation, of which compensate.robot is a part
+MEETS_THE_GOAL = ("unberth_doss",)
 
 
 @pytest.mark.slow
