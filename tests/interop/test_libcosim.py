@@ -342,6 +342,10 @@ def test_every_committed_scenario_is_fmi_2_and_some_share_parameters_or_write_fi
 @pytest.mark.parametrize("path", SCENARIOS, ids=[p.stem for p in SCENARIOS])
 def test_ssp_export_loads_in_libcosims_ssp_loader(path, libcosim_ssp_runs):
     run = libcosim_ssp_runs[path]
+    if master.load(path).algorithm == "gauss-seidel":
+        # libcosim's fixed-step algorithm is Jacobi: such a scenario is refused, saying so
+        assert isinstance(run, Exception) and "a gauss-seidel scenario cannot run there" in str(run), run
+        return
     if path.stem in REFUSED_CLOCK:
         assert isinstance(run, master.SimulationError), run
         assert "step failed" in str(run) and "controller" in str(run)
