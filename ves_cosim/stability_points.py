@@ -43,7 +43,8 @@ from components.stewart.mounting import DEFAULT_MOUNTING_FILE
 
 from .paths import SCENARIO_DIR
 
-__all__ = ["TOP_PLATE_KG", "FZ_CAPACITY_N", "idealised_point", "rigid_mass_scenario", "full_loop_point"]
+__all__ = ["TOP_PLATE_KG", "FZ_CAPACITY_N", "idealised_point", "rigid_mass_scenario", "full_loop_point",
+           "base_model_text", "mounting_text", "plate_split", "control_rate_hz"]
 
 BASE = SCENARIO_DIR / "admittance_msd.toml"
 TOP_PLATE_KG = 10.0           # components/stewart/mounting.toml's sensor top plate
@@ -56,7 +57,8 @@ def idealised_point(mass_ratio: float, frequency_ratio: float, zeta: float, samp
     return af.idealised_growth_rate(mass_ratio, frequency_ratio, zeta, sampling_hz)
 
 
-def _base_model(frequency_ratio: float, zeta: float, base_mass: float, control_hz: float) -> str:
+def base_model_text(frequency_ratio: float, zeta: float, base_mass: float, control_hz: float) -> str:
+    """The admittance file of a decoupled base (module doc): F = control_hz / frequency_ratio."""
     w = 2.0 * math.pi * control_hz / frequency_ratio
     M = [base_mass] * 3 + [base_mass / 2.0] * 3
     K = [m * w * w for m in M]
@@ -65,7 +67,7 @@ def _base_model(frequency_ratio: float, zeta: float, base_mass: float, control_h
             f'coordinate"\n[physical]\nM = {M}\nC = {C}\nK = {K}\n')
 
 
-def _mounting(top: float, adapter: float) -> str:
+def mounting_text(top: float, adapter: float) -> str:
     """The built-in mounting file with the two plates' masses replaced (sizes, and so the
     uniform boxes' inertia per kg, kept)."""
     masses = {"top_plate": top, "adapter_plate": adapter}
@@ -79,6 +81,20 @@ def _mounting(top: float, adapter: float) -> str:
         out.append(line)
     assert not masses, f"the mounting file has no mass_kg in {sorted(masses)}"
     return "\n".join(out) + "\n"
+
+
+def control_rate_hz(base=None) -> float:
+    """The controller's rate in the rigid-mass scenarios' base (``scenarios/admittance_msd.toml``),
+    Hz: the f of their frequency ratio f/F."""
+    from master.spec import ScenarioSpec
+    base = ScenarioSpec.from_file(BASE) if base is None else base
+    return 1.0 / float(Fraction(str(base.data["instances"]["controller"]["step"])))
+
+
+def plate_split(m1: float) -> tuple[float, float]:
+    """(sensor top plate, adapter plate) kg making up the mass m1 on the sensor."""
+    top = min(TOP_PLATE_KG, m1)
+    return top, m1 - top
 
 
 def rigid_mass_scenario(mass_ratio: float, frequency_ratio: float | None = None, zeta: float | None = None, *,
@@ -97,10 +113,9 @@ def rigid_mass_scenario(mass_ratio: float, frequency_ratio: float | None = None,
     folder = Path(tempfile.mkdtemp(prefix="ves_point_")) if folder is None else Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     base = ScenarioSpec.from_file(BASE)
-    top = min(TOP_PLATE_KG, m1)
-    adapter = m1 - top
+    top, adapter = plate_split(m1)
     mounting = folder / "mounting.toml"
-    mounting.write_text(_mounting(top, adapter), encoding="utf-8")
+    mounting.write_text(mounting_text(top, adapter), encoding="utf-8")
     overrides = {
         "simulation.stop": stop,
         "controller.initial.offset[1:6]": [float(v) for v in offset],
@@ -109,10 +124,10 @@ def rigid_mass_scenario(mass_ratio: float, frequency_ratio: float | None = None,
         "robot.gravity": bool(gravity), "robot.mounting.file": {"path": str(mounting)},
         "robot.top_plate.mass": float(top), "robot.adapter_plate.mass": float(adapter),
     }
-    control_hz = 1.0 / float(Fraction(str(base.data["instances"]["controller"]["step"])))
+    control_hz = control_rate_hz(base)
     if frequency_ratio is not None:
         model = folder / "base.toml"
-        model.write_text(_base_model(frequency_ratio, 0.0 if zeta is None else zeta, base_mass, control_hz),
+        model.write_text(base_model_text(frequency_ratio, 0.0 if zeta is None else zeta, base_mass, control_hz),
                          encoding="utf-8")
         overrides["controller.admittance.file"] = {"path": str(model)}
     if linear:
