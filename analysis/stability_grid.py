@@ -102,7 +102,9 @@ def report_lines(name: str, rows, a) -> list[str]:
     return out
 
 
-def figure(path: Path, title: str, rows, curves: dict) -> None:
+def figure(path: Path, title: str, rows, curves: dict, trip: str = "tripped") -> None:
+    """Per damping, the predicted boundary over the observed points; ``trip`` names what a
+    stop condition means in this loop."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -118,7 +120,7 @@ def figure(path: Path, title: str, rows, curves: dict) -> None:
             pts = [r for r in group if r.kind == kind]
             if pts:
                 ax.scatter([r.frequency_ratio for r in pts], [r.mass_ratio for r in pts], marker=marker,
-                           color=colour, s=36, label=f"observed {kind}", zorder=3)
+                           color=colour, s=36, label=f"observed {trip if kind == 'tripped' else kind}", zorder=3)
         bad = [r for r in group if r.decisive and not r.agrees]
         if bad:
             ax.scatter([r.frequency_ratio for r in bad], [r.mass_ratio for r in bad], s=160, facecolors="none",
@@ -132,9 +134,13 @@ def figure(path: Path, title: str, rows, curves: dict) -> None:
         ax.set_title(f"zeta = {zeta:g}")
         ax.grid(True, which="both", alpha=0.3)
     axes[0][0].set_ylabel("mass ratio m1/m")
-    axes[0][-1].legend(fontsize=7, loc="upper left")
+    handles = {}
+    for ax in axes[0]:
+        for h, label in zip(*ax.get_legend_handles_labels()):
+            handles.setdefault(label, h)
+    fig.legend(handles.values(), handles.keys(), loc="lower center", ncol=4, fontsize=8)
     fig.suptitle(title)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.1, 1, 1))
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
@@ -161,7 +167,9 @@ def main() -> int:
     if args.figure:
         grid = sorted({r.frequency_ratio for r in rows})
         dense = sorted(set(np.geomspace(grid[0], grid[-1], 17).round(6)) | set(grid))
-        figure(args.figure, sweep.description, rows, dense_boundary(rows, dense))
+        idealised = all(math.isnan(r.mean_gain) for r in rows)
+        trip = "stopped at the divergence bound" if idealised else "tripped a safety check (after growing)"
+        figure(args.figure, sweep.description, rows, dense_boundary(rows, dense), trip)
         print(f"\nfigure: {args.figure}")
     return 0
 
