@@ -58,7 +58,9 @@ def idealised_point(mass_ratio: float, frequency_ratio: float, zeta: float, samp
 
 
 def base_model_text(frequency_ratio: float, zeta: float, base_mass: float, control_hz: float) -> str:
-    """The admittance file of a decoupled base (module doc): F = control_hz / frequency_ratio."""
+    """The admittance file of a decoupled base (module doc): F = control_hz / frequency_ratio
+    (any real numbers, numpy's too: the file holds their Python floats)."""
+    frequency_ratio, zeta, base_mass, control_hz = (float(x) for x in (frequency_ratio, zeta, base_mass, control_hz))
     w = 2.0 * math.pi * control_hz / frequency_ratio
     M = [base_mass] * 3 + [base_mass / 2.0] * 3
     K = [m * w * w for m in M]

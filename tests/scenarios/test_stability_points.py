@@ -10,7 +10,7 @@ import pytest
 import master
 from components.controller.admittance import load_admittance_model
 from components.stability import acceleration_feedback as af
-from ves_cosim.stability_points import FZ_CAPACITY_N, full_loop_point, idealised_point, rigid_mass_scenario
+from ves_cosim.stability_points import FZ_CAPACITY_N, base_model_text, full_loop_point, idealised_point, rigid_mass_scenario
 
 
 def test_the_idealised_point_is_appendix_E():
@@ -29,6 +29,15 @@ def test_the_point_scenario_has_the_base_and_the_mass_asked_for(tmp_path):
     assert M[0] == 300.0 and M[3] == 150.0
     assert robot["top_plate.mass"] + robot["adapter_plate.mass"] == pytest.approx(1.2 * 300.0)
     assert ctrl["mounting.file"] == robot["mounting.file"]       # the controller compensates these plates
+
+
+def test_a_point_at_numpy_numbers_is_the_point_at_python_floats(tmp_path):
+    # numpy 2 writes np.float64(...) in a list's repr, which is no TOML
+    f, zeta = np.geomspace(25.0, 400.0, 5)[1], np.float64(0.1)
+    assert base_model_text(f, zeta, np.float64(150.0), 100.0) == base_model_text(float(f), 0.1, 150.0, 100.0)
+    path = rigid_mass_scenario(1.0, f, zeta, base_mass=150.0, folder=tmp_path)
+    model = load_admittance_model(master.load(path).instances["controller"].parameters["admittance.file"])
+    np.testing.assert_allclose(np.sqrt(np.diag(model.K) / np.diag(model.M)) / (2 * math.pi), 100.0 / f, rtol=1e-12)
 
 
 def test_a_weight_beyond_the_sensor_capacity_is_refused():
