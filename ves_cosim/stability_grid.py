@@ -201,8 +201,10 @@ def _observed(row: dict, metric: str) -> tuple[float, str]:
     return (float(rate) if rate not in ("", None) else math.nan), kind
 
 
-def evaluate(sweep_path: Path, summary_path: Path) -> list[GridRow]:
-    """Every run of a grid sweep (its ``summary.csv``) beside the prediction for its point."""
+def evaluate(sweep_path: Path, summary_path: Path, boundaries: bool = True) -> list[GridRow]:
+    """Every run of a grid sweep (its ``summary.csv``) beside the prediction for its point;
+    with ``boundaries``, the predicted critical m1/m at its f/F and zeta too (the full loop's
+    costs a few seconds per (f/F, zeta); without, nan)."""
     from master.scenario import Scenario
     from .sweep import read_sweep
     from .sweep.summary import read_table
@@ -225,7 +227,9 @@ def evaluate(sweep_path: Path, summary_path: Path) -> list[GridRow]:
         rate, kind = _observed(table[point.index], metric)
         row = GridRow(point.index, **values, status=table[point.index]["status"], observed=rate, kind=kind)
         key = (round(row.frequency_ratio, 9), round(row.zeta, 9), row.gravity)
-        if key not in groups:           # the boundary once per (f/F, zeta)
+        if not boundaries:
+            groups[key] = {"verdict": math.nan, "mean": math.nan}
+        elif key not in groups:         # the boundary once per (f/F, zeta)
             if params is None:
                 groups[key] = {"verdict": idealised_boundary(row.frequency_ratio, row.zeta), "mean": math.nan}
             else:
