@@ -82,7 +82,13 @@ def report_lines(name: str, rows, a) -> list[str]:
     full = not all(math.isnan(r.mean_gain) for r in rows)
     out = [f"**{name}**: {a.points} runs, {a.near_boundary} within 20 % of the predicted boundary; "
            f"{a.decisive} predicted outside +-0.05 1/s, of which {a.agreeing} agree ({100 * a.fraction:.1f} %); "
-           "observed " + ", ".join(f"{k} {v}" for k, v in sorted(a.classes.items())), ""]
+           "observed " + ", ".join(f"{k} {v}" for k, v in sorted(a.classes.items()))]
+    if full:
+        from ves_cosim.stability_grid import agreement, with_mean_gain
+        m = agreement(with_mean_gain(rows))
+        out[0] += (f"; the model with the mean valve gain: {m.decisive} outside +-0.05 1/s, of which "
+                   f"{m.agreeing} agree ({100 * m.fraction:.1f} %)")
+    out.append("")
     out += ["| zeta | f/F | predicted boundary m1/m" + (" | mean valve gain" if full else "")
             + " | observed: stable up to, unstable from |",
             "|---|---|---|" + ("---|" if full else "") + "---|"]

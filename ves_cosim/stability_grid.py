@@ -52,7 +52,7 @@ from .paths import PROJECT_DIR
 from .stability_points import base_model_text, control_rate_hz, mounting_text, plate_split
 
 __all__ = ["BAND", "NEAR", "DATA_DIR", "GridRow", "Agreement", "data_file_text", "data_files_named",
-           "mean_valve_gain", "evaluate", "agreement", "idealised_boundary", "full_loop_boundaries"]
+           "mean_valve_gain", "evaluate", "agreement", "with_mean_gain", "idealised_boundary", "full_loop_boundaries"]
 
 #: Predicted growth rates within +-BAND 1/s are too slow for a run to tell (issue 20)
 BAND = 0.05
@@ -253,6 +253,11 @@ class Agreement:
     @property
     def fraction(self) -> float:
         return self.agreeing / self.decisive if self.decisive else math.nan
+
+
+def with_mean_gain(rows: list[GridRow]) -> list[GridRow]:
+    """The full loop's rows as the model with the mean valve gain predicts them."""
+    return [dataclasses.replace(r, predicted=r.mean_gain, boundary=r.mean_boundary) for r in rows]
 
 
 def agreement(rows: list[GridRow]) -> Agreement:
