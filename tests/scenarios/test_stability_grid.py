@@ -147,7 +147,8 @@ def test_the_full_loop_grids_disagree_only_on_the_safe_side(full_loop_rows):
 
 
 @pytest.mark.study
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason="the verdict agrees at 186 of 200 decisive points (93 %), every "
+@pytest.mark.xfail(strict=True, raises=AssertionError,
+                   reason="the verdict agrees at 186 of 200 decisive points (93 %), every "
                    "disagreement on the safe side: README, 'Validation grid by co-simulation'")
 def test_the_full_loop_verdict_agrees_at_95_percent_of_the_decisive_points(full_loop_rows):
     a = agreement(full_loop_rows)
