@@ -2,7 +2,7 @@
 co-simulated runs show (README "Results", issue 20).
 
     python analysis/stability_grid.py data
-    python analysis/stability_grid.py report SWEEP [--out DIR] [--figure PNG]
+    python analysis/stability_grid.py report SWEEP [--out DIR] [--figure PNG [--dense N]]
 
 ``data`` writes the grid data files the committed grid sweeps name
 (``sweeps/data/stability_grid/``, each from its name: ves_cosim/stability_grid.py).
@@ -10,7 +10,8 @@ co-simulated runs show (README "Results", issue 20).
 default ``results/sweeps/<name>``, as ``ves-cosim sweep SWEEP --out DIR`` wrote it), sets the
 prediction beside every run, prints the agreement, the boundary per frequency ratio and
 every disagreement as markdown, and draws the predicted boundary over the observed points
-(``--figure``). Run the sweep first::
+(``--figure``: the boundary joined between the grid's frequency ratios; ``--dense N``
+computes it at N more). Run the sweep first::
 
     ves-cosim sweep sweeps/stability_grid_full_loop.toml --workers 2
     python analysis/stability_grid.py report sweeps/stability_grid_full_loop.toml --figure docs/figures/x.png
@@ -63,6 +64,16 @@ def dense_boundary(rows, frequency_ratios) -> dict:
             b = full_loop_boundaries(params, 1.0)
             curve.append((f, b["verdict"], b["mean"]))
         out[zeta] = curve
+    return out
+
+
+def grid_boundary(rows) -> dict:
+    """The predicted boundary (verdict, mean valve gain) at the grid's own frequency ratios,
+    per damping, as :func:`ves_cosim.stability_grid.evaluate` found it."""
+    out = {}
+    for zeta in sorted({r.zeta for r in rows}):
+        at = {r.frequency_ratio: (r.boundary, r.mean_boundary) for r in rows if r.zeta == zeta}
+        out[zeta] = [(f, *at[f]) for f in sorted(at)]
     return out
 
 
@@ -159,6 +170,9 @@ def main() -> int:
     rep.add_argument("sweep", type=Path)
     rep.add_argument("--out", type=Path, help="the sweep's output folder (default results/sweeps/<name>)")
     rep.add_argument("--figure", type=Path)
+    rep.add_argument("--dense", type=int, default=0, metavar="N",
+                     help="draw the boundary at N frequency ratios across the grid's range as well as its own "
+                          "(the full loop's: some 30 s each per damping); default: the grid's own only")
     args = parser.parse_args()
     if args.command == "data":
         for p in write_data():
@@ -172,10 +186,13 @@ def main() -> int:
     print("\n".join(report_lines(sweep.name, rows, agreement(rows))))
     if args.figure:
         grid = sorted({r.frequency_ratio for r in rows})
-        dense = sorted(set(np.geomspace(grid[0], grid[-1], 17).round(6)) | set(grid))
+        if args.dense:
+            curves = dense_boundary(rows, sorted(set(np.geomspace(grid[0], grid[-1], args.dense).round(6)) | set(grid)))
+        else:
+            curves = grid_boundary(rows)
         idealised = all(math.isnan(r.mean_gain) for r in rows)
         trip = "stopped at the divergence bound" if idealised else "tripped a safety check (after growing)"
-        figure(args.figure, sweep.description, rows, dense_boundary(rows, dense), trip)
+        figure(args.figure, sweep.description, rows, curves, trip)
         print(f"\nfigure: {args.figure}")
     return 0
 
