@@ -83,7 +83,7 @@ def classify(row: dict) -> tuple[str, str]:
 
 
 def _fidelity_text(row: dict) -> str:
-    return (f"peak ratio {_number(row, 'fidelity.peak_ratio'):.3f}, correlation "
+    return (f"peak ratio {_number(row, 'fidelity'):.3f}, correlation "
             f"{_number(row, 'fidelity.correlation'):.3f}, frequency {_number(row, 'fidelity.frequency_error'):+.1%}, "
             f"damping {_number(row, 'fidelity.damping_error'):+.0%}")
 
@@ -127,9 +127,10 @@ def plot(robot: str, rows: list[dict], out: Path) -> Path:
                 x, y = times.index(float(r["motion_time"])), payloads.index(float(r["payload"]))
                 cls, _ = classify(r)
                 ax.add_patch(plt.Rectangle((x - 0.5, y - 0.5), 1, 1, color=CLASSES[cls]))
-                ratio, corr = _number(r, "fidelity.peak_ratio"), _number(r, "fidelity.correlation")
+                ratio, corr = _number(r, "fidelity"), _number(r, "fidelity.correlation")
                 if not math.isnan(ratio):
-                    ax.text(x, y, f"{ratio:.2f}\n{corr:.2f}", ha="center", va="center", fontsize=7, color="white")
+                    ax.text(x, y, f"{ratio:.2f}\n{corr:.2f}", ha="center", va="center", fontsize=7,
+                            color="black" if cls in ("unfaithful", "ran") else "white")
             ax.set_xlim(-0.5, len(times) - 0.5)
             ax.set_ylim(-0.5, len(payloads) - 0.5)
             ax.set_xticks(range(len(times)), [f"{t:g}" for t in times])
