@@ -14,7 +14,9 @@ status and message and left out of the figure.
 """
 from __future__ import annotations
 
+import math
 import sys
+from collections import Counter
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -53,7 +55,7 @@ def passing(rows: list[dict]) -> dict[tuple[str, float], list[float]]:
 
 def report(robot: str, rows: list[dict]) -> list[str]:
     lines = [f"{ROBOTS[robot]}: {len(rows)} runs "
-             f"({', '.join(f'{s} {n}' for s, n in sorted(_count(r['status'] for r in rows).items()))})"]
+             f"({', '.join(f'{s} {n}' for s, n in sorted(Counter(r['status'] for r in rows).items()))})"]
     for r in rows:
         if r["status"] != "ok":
             lines.append(f"  point {r['index']}: {r['status']}: {r['message']}")
@@ -63,19 +65,12 @@ def report(robot: str, rows: list[dict]) -> list[str]:
         mark = "  > 2 cm" if float(r["translation_peak"]) > LIMIT_M else ""
         lines.append(f"  {r[CONFIGURATION]:<10} {float(r[PAYLOAD]):>10g} {float(r['motion_time']):>8g} "
                      f"{1e3 * float(r['translation_peak']):>8.1f} "
-                     f"{1e3 * 57.29577951308232 * float(r['rotation_peak']):>8.1f}{mark}")
+                     f"{1e3 * math.degrees(float(r['rotation_peak'])):>8.1f}{mark}")
     for (config, payload), times in passing(rows).items():
         said = (f"motion times {', '.join(f'{t:g}' for t in sorted(times))} s pass 2 cm" if times
                 else "no motion time passes 2 cm")
         lines.append(f"  {config}, {payload:g} kg: {said}")
     return lines
-
-
-def _count(values) -> dict[str, int]:
-    out: dict[str, int] = {}
-    for v in values:
-        out[v] = out.get(v, 0) + 1
-    return out
 
 
 def plot(tables: dict[str, list[dict]], out: Path) -> Path:

@@ -25,9 +25,11 @@ ratio and correlation where they were measured.
 """
 from __future__ import annotations
 
+import functools
 import math
 import re
 import sys
+from collections import Counter
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -40,12 +42,17 @@ from ves_cosim.sweep.summary import read_table  # noqa: E402
 ROBOTS = {"puma560": "PUMA 560, joint 1", "doss": "DOSS, shoulder pitch"}
 CONFIGURATIONS = ("capture", "unberth", "low_hover", "deploy")
 CONFIGURATION = "controller.modal.configuration"
-ADC_CLIP = 32767.0
 CLASSES = {"faithful": "#2e7d32", "unfaithful": "#f9a825", "ran": "#90caf9", "unstable": "#c62828",
            "outside the envelope": "#6d4c41", "failed": "#424242"}
-#: controller.safety.code's names (components/controller/safety.py, README "Safety codes")
-SAFETY_CODES = {1: "velocity", 2: "position error", 3: "collide", 4: "motion limits", 5: "actuator limits",
-                6: "joint limits", 7: "flow limits", 8: "panic", 9: "kinematics"}
+#: the stop message names the safety code by the controller FMU's own names for its values
+SAFETY_STOP = re.compile(r"controller\.safety\.code\s*=\s*\d+\s*\(([^()]+)\)")
+
+
+@functools.lru_cache(maxsize=1)
+def adc_clip() -> float:
+    """The A/D's saturation, counts (the sensor's data file: 2^(bits-1) - 1)."""
+    from components.sensor_data import load_sensor_params
+    return float(load_sensor_params().adc_max_counts)
 
 
 def _number(row: dict, key: str) -> float:
@@ -68,10 +75,9 @@ def classify(row: dict) -> tuple[str, str]:
         return "unstable", f"observed: the loop mode grows at {_number(row, 'loop_mode'):+.3g} 1/s " \
                            f"(predicted {verdict or 'nothing'})"
     if status == "stopped":
-        m = re.search(r"controller\.safety\.code\s*=\s*(\d+)", row["message"])
-        code = int(m[1]) if m else None
-        return "outside the envelope", f"safety stop: {SAFETY_CODES.get(code, row['message'])}"
-    if _number(row, "adc_peak") >= ADC_CLIP:
+        m = SAFETY_STOP.search(row["message"])
+        return "outside the envelope", f"safety stop: {m[1] if m else row['message']}"
+    if _number(row, "adc_peak") >= adc_clip():
         return "outside the envelope", "the sensor's A/D clipped"
     faithful = row.get("fidelity.faithful")
     if faithful in ("true", "false"):
@@ -96,11 +102,11 @@ def read(runs: Path, robot: str) -> list[dict]:
 
 
 def report(robot: str, rows: list[dict]) -> list[str]:
-    counts: dict[str, int] = {}
+    counts: Counter[str] = Counter()
     lines = [f"{ROBOTS[robot]}: {len(rows)} points"]
     for r in rows:
         cls, why = classify(r)
-        counts[cls] = counts.get(cls, 0) + 1
+        counts[cls] += 1
         case = f" {r['case']}" if "case" in r else ""
         lines.append(f"  {r['index']:>3}{case} {r[CONFIGURATION]:<10} T {float(r['motion_time']):>4g} s "
                      f"payload {float(r['payload']):>4g} kg: {cls}: {why}")
