@@ -73,6 +73,16 @@ class Metric:
             return [self.name] + [f"{self.name}.{c}" for c in ("verdict", "frequency_hz", "critical_scale")]
         return [self.name]
 
+    def reference_variables(self) -> list[str] | None:
+        """The reference's variables it compares with: its ``reference_variables``, else the
+        run's own names (``difference``) or the direct simulation's end-effector pose
+        (``fidelity``, :data:`.fidelity.DEFAULT_REFERENCE`)."""
+        given = self.options.get("reference_variables")
+        if given or self.kind != "fidelity":
+            return given
+        from .fidelity import DEFAULT_REFERENCE
+        return DEFAULT_REFERENCE
+
     def as_dict(self) -> dict:
         return {"name": self.name, "kind": self.kind, "variables": list(self.variables), "after_s": self.after_s,
                 "options": {k: list(v) if isinstance(v, tuple) else v for k, v in self.options.items()}}
@@ -119,7 +129,7 @@ def compute(metric: Metric, run: Signals, tripped: bool = False, reference: Sign
         return {metric.name: _difference(metric, run, names, keep, reference)}
     if metric.kind == "fidelity":
         from . import fidelity
-        given = metric.options.get("reference_variables", fidelity.DEFAULT_REFERENCE)
+        given = metric.reference_variables()
         ref_names = [n for v in given for n in _names(reference, v)] if reference is not None else []
         still = [n for v in metric.options.get("still", []) for n in _names(run, v)]
         return fidelity.compute(metric.name, run, reference, names, ref_names, still)
@@ -175,7 +185,7 @@ def _difference(metric: Metric, run: Signals, names: list[str], keep: np.ndarray
                 reference: Signals | None) -> float:
     if reference is None:
         raise ValueError("the reference run has no results")
-    given = metric.options.get("reference_variables")
+    given = metric.reference_variables()
     ref_names = [n for v in given for n in _names(reference, v)] if given else names
     if len(ref_names) != len(names):
         raise ValueError(f"{len(names)} variable(s) against {len(ref_names)} of the reference")

@@ -645,10 +645,7 @@ class _Reader:
     def _recorded(self, sweep: SweepFile, recorded: set[str], reference: bool = False) -> None:
         from master.names import expand
         for i, metric in enumerate(sweep.metrics):
-            given = metric.options.get("reference_variables")
-            if metric.kind == "fidelity" and not given:
-                from .fidelity import DEFAULT_REFERENCE
-                given = DEFAULT_REFERENCE
+            given = metric.reference_variables()
             if reference and metric.kind not in m.AGAINST_REFERENCE:
                 continue
             names, key = metric.variables, self.metric_keys[metric.name]
