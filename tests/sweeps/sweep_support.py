@@ -24,6 +24,19 @@ def probe_scenario(folder: Path, stop: str = "1", **a_parameters) -> Path:
     return path
 
 
+#: probe ``a``'s offset x slope over 4 x 4 values (16 runs of :func:`probe_scenario`)
+PROBE_GRID = """
+[sweep]
+scenario = "probe.toml"
+[[grid]]
+key = "a.offset"
+values = [0.0, 1.0, 2.0, 3.0]
+[[grid]]
+key = "a.slope"
+values = [0.0, 0.001, 0.002, 0.003]
+"""
+
+
 def write_sweep(folder: Path, text: str, name: str = "sweep") -> Path:
     path = Path(folder) / f"{name}.toml"
     path.write_text(textwrap.dedent(text), encoding="utf-8")

@@ -4,20 +4,12 @@ from __future__ import annotations
 
 import pytest
 
-from sweep_support import probe_scenario, records, sweep, table, write_sweep
+from sweep_support import PROBE_GRID, probe_scenario, records, sweep, table, write_sweep
 
 distributed = pytest.importorskip("distributed")
 pytestmark = pytest.mark.slow
 
-SWEEP = """
-[sweep]
-scenario = "probe.toml"
-[[grid]]
-key = "a.offset"
-values = [0.0, 1.0, 2.0, 3.0]
-[[grid]]
-key = "a.slope"
-values = [0.0, 0.001, 0.002, 0.003]
+SWEEP = PROBE_GRID + """
 [[metrics]]
 name = "y_peak"
 kind = "peak"

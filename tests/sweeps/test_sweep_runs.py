@@ -10,7 +10,7 @@ import zipfile
 import numpy as np
 import pytest
 
-from sweep_support import probe_scenario, records, sweep, sweep_process, table, write_sweep
+from sweep_support import PROBE_GRID, probe_scenario, records, sweep, sweep_process, table, write_sweep
 
 pytestmark = pytest.mark.slow      # each sweep starts worker processes: seconds, not milliseconds
 
@@ -28,16 +28,7 @@ variable = "b.u_seen"
 
 def test_sixteen_runs_on_two_processes_overlap_and_the_table_holds_the_runs_results(tmp_path):
     probe_scenario(tmp_path, stop="3")
-    path = write_sweep(tmp_path, """
-        [sweep]
-        scenario = "probe.toml"
-        [[grid]]
-        key = "a.offset"
-        values = [0.0, 1.0, 2.0, 3.0]
-        [[grid]]
-        key = "a.slope"
-        values = [0.0, 0.001, 0.002, 0.003]
-        """ + PEAK)
+    path = write_sweep(tmp_path, PROBE_GRID + PEAK)
     out = tmp_path / "out"
     assert sweep(path, out, "--workers", "2", "-q") == 0
     rows = table(out)
