@@ -307,9 +307,7 @@ def compare(case: str, n_modes: int, ves: np.ndarray, direct: dict, time_: np.nd
     """``figures`` of the flange motion ``ves`` (k, 6) against the direct simulation."""
     if len(ves) != len(direct["pose"]) or not np.allclose(time_, direct["time"], atol=1e-9):
         raise AssertionError(f"{case}: VES and direct time grids differ")
-    d = direct["pose"]
-    c = sc.Case(case, n_modes, direct["time"], ves, ves, d, d[::10], d)
-    r = sc.figures(c)
+    r = sc.figures_against(direct["time"], ves, direct["pose"], case=case, n_modes=n_modes)
     return Figures(r.rms_difference, r.peak_ratio, r.correlation, r.frequency_hz["ves"], r.damping["ves"],
                    r.damping["direct"])
 

@@ -429,6 +429,13 @@ def figures(c: Case, motion_end_s: float = MOTION_END_S, peak_window_s: float = 
                float(np.abs(c.direct_coarse[:, :3] - c.direct[::10, :3]).max() / scale), snr)
 
 
+def figures_against(time, ves, direct, motion_end_s: float = MOTION_END_S, peak_window_s: float = PEAK_WINDOW_S,
+                    case: str = "", n_modes: int = 0) -> Row:
+    """:func:`figures` of a VES flange motion against a direct simulation alone (no exact
+    reference nor coarse run: the split and sampling errors read 0)."""
+    return figures(Case(case, n_modes, time, ves, ves, direct, direct[::10], direct), motion_end_s, peak_window_s)
+
+
 def goal_errors(row: Row) -> dict[str, float]:
     """The figures the goal holds (worst peak ratio over both kinds, lowest correlation, the
     residual's relative frequency and damping errors)."""

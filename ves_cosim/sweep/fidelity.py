@@ -46,7 +46,7 @@ def motion_end(time: np.ndarray, series: list[np.ndarray]) -> float:
 def compute(name: str, run, reference, pose: list[str], reference_pose: list[str], still: list[str]) -> dict:
     """The columns from the VES run's and the reference's :class:`.metrics.Signals` and the
     expanded names of the pose (6), the reference's pose (6) and the still variables."""
-    from ..srms_comparison import Case, figures, flange_motion, goal_errors, meets_goal
+    from ..srms_comparison import figures_against, flange_motion, goal_errors, meets_goal
     if reference is None:
         raise ValueError("the reference run has no results")
     if len(pose) != 6 or len(reference_pose) != 6:
@@ -58,8 +58,7 @@ def compute(name: str, run, reference, pose: list[str], reference_pose: list[str
     direct = np.column_stack([np.interp(t, reference.time, reference[n]) for n in reference_pose])
     direct = direct - direct[0]
     end = motion_end(t, [run[n] for n in still])
-    row = figures(Case("sweep", 0, t, ves, ves, direct, direct[::10], direct), motion_end_s=end,
-                  peak_window_s=float(t[-1]))
+    row = figures_against(t, ves, direct, motion_end_s=end, peak_window_s=float(t[-1]))
     e = goal_errors(row)
     return {name: float(e["peak_ratio"]), f"{name}.correlation": float(e["correlation"]),
             f"{name}.frequency_error": float(e["frequency_error"]), f"{name}.damping_error": float(e["damping_error"]),
