@@ -17,11 +17,11 @@ a safety check counting as growing.
 A growing mode must be given time to show: it starts from the quantization and noise
 level, micrometres, under the release's decaying centimetres, so the runs are 16 s long.
 
-It then prints the linear model's boundary for each valve gain (components/stability/
-ves_loop.py): the extending (17.4 1/s) and retracting (11.3 1/s) gains the verdict takes
-the worse of, and their mean, which is what the switching valve amounts to for a small
-oscillation about rest (its describing function: a current i sin(wt) through K+ when
-positive and K- when negative has the fundamental (K+ + K-)/2 i sin(wt)). With
+It then prints the linear model's boundary for each valve gain analysed (components/
+stability/ves_loop.py): the switching valve's, the verdict's, which is the mean of the
+extending (17.4 1/s) and retracting (11.3 1/s) gains (the describing function of a valve
+that switches with the current's sign: a current i sin(wt) through K+ when positive and K-
+when negative has the fundamental (K+ + K-)/2 i sin(wt)), and each gain held alone. With
 ``--linear DIRECTION`` the co-simulation itself is linearised (quantization, noise and
 saturation off, both valve gains that direction's): then its boundary is the model's.
 """
@@ -32,7 +32,6 @@ import math
 import sys
 from pathlib import Path
 
-import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 BAND_HZ = (1.5, 4.5)
@@ -70,28 +69,23 @@ def response(ratio: float, seconds: float = 16.0, linear: str | None = None) -> 
 
 
 def model_boundaries() -> dict:
-    """The linear model's critical mass ratio and its mode at 2.5 for each valve gain."""
-    import dataclasses
-
+    """The linear model's critical mass ratio and its mode at 2.5 for each valve gain
+    analysed (the switching valve's, the verdict's, and each held alone)."""
     import master
     from scipy.optimize import brentq
+    from components.stability.leg_loop import ANALYSES
     from components.stability.ves_loop import LoopModel
     from ves_cosim.stability import loop_parameters
     from ves_cosim.stability_points import rigid_mass_scenario
 
-    def model(ratio, gain=None):
-        params, _ = loop_parameters(master.load(rigid_mass_scenario(ratio)))
-        if gain is not None:
-            params = dataclasses.replace(params, servo=dataclasses.replace(
-                params.servo, valve_gain_extend_m_s_per_mA=gain, valve_gain_retract_m_s_per_mA=gain))
-        return LoopModel(params)
+    def model(ratio):
+        return LoopModel(loop_parameters(master.load(rigid_mass_scenario(ratio)))[0])
 
     out = {}
-    for name, gain, direction in (("extend", None, "extend"), ("retract", None, "retract"),
-                                  ("mean", 0.5 * (GAINS["extend"] + GAINS["retract"]), "extend")):
-        critical = brentq(lambda m: model(m, gain).loop(direction).spectral_radius() - 1.0, 0.5, 3.0, xtol=1e-3)
-        mode = model(2.5, gain).loop(direction).least_stable()
-        out[name] = (critical, mode.frequency_hz, mode.growth_per_s)
+    for analysis in ANALYSES:
+        critical = brentq(lambda m: model(m).loop(analysis).spectral_radius() - 1.0, 0.5, 3.0, xtol=1e-3)
+        mode = model(2.5).loop(analysis).least_stable()
+        out[analysis] = (critical, mode.frequency_hz, mode.growth_per_s)
     return out
 
 
@@ -121,7 +115,7 @@ def main() -> int:
     print(f"co-simulation ({what}): critical added-mass ratio {lo:.3f} < m1/m < {hi:.3f}")
     if not args.no_model:
         for name, (critical, f, g) in model_boundaries().items():
-            print(f"linear model, {name:7s} valve gain: critical m1/m = {critical:.3f}; at m1/m = 2.5 the least "
+            print(f"linear model, {name:9s} valve gain: critical m1/m = {critical:.3f}; at m1/m = 2.5 the least "
                   f"stable mode is {f:.2f} Hz, growth {g:+.2f} 1/s")
     print("(appendix E, eq E.14: 1 as the sampling period goes to zero)")
     return 0

@@ -44,14 +44,14 @@ def write_data() -> list[Path]:
 
 
 def dense_boundary(rows, frequency_ratios) -> dict:
-    """The predicted boundary (verdict, mean valve gain) at more frequency ratios than the
+    """The predicted boundary (verdict, worse valve gain held) at more frequency ratios than the
     grid's, per damping: E.9's for the idealised loop, the full-loop model's for the other
     (its scenario from ves_cosim/stability_points.py at the grid's base mass and gravity)."""
     from ves_cosim.stability_grid import full_loop_boundaries, idealised_boundary
     out = {}
     for zeta in sorted({r.zeta for r in rows}):
         one = next(r for r in rows if r.zeta == zeta)
-        if math.isnan(one.mean_gain):
+        if math.isnan(one.held_gain):
             out[zeta] = [(f, idealised_boundary(f, zeta), math.nan) for f in frequency_ratios]
             continue
         import master
@@ -62,17 +62,17 @@ def dense_boundary(rows, frequency_ratios) -> dict:
             params, _ = loop_parameters(master.load(rigid_mass_scenario(1.0, f, zeta, gravity=one.gravity,
                                                                         base_mass=one.base_mass)))
             b = full_loop_boundaries(params, 1.0)
-            curve.append((f, b["verdict"], b["mean"]))
+            curve.append((f, b["verdict"], b["held"]))
         out[zeta] = curve
     return out
 
 
 def grid_boundary(rows) -> dict:
-    """The predicted boundary (verdict, mean valve gain) at the grid's own frequency ratios,
+    """The predicted boundary (verdict, worse valve gain held) at the grid's own frequency ratios,
     per damping, as :func:`ves_cosim.stability_grid.evaluate` found it."""
     out = {}
     for zeta in sorted({r.zeta for r in rows}):
-        at = {r.frequency_ratio: (r.boundary, r.mean_boundary) for r in rows if r.zeta == zeta}
+        at = {r.frequency_ratio: (r.boundary, r.held_boundary) for r in rows if r.zeta == zeta}
         out[zeta] = [(f, *at[f]) for f in sorted(at)]
     return out
 
@@ -90,32 +90,32 @@ def _fmt(x: float, spec: str = ".3f") -> str:
 
 
 def report_lines(name: str, rows, a) -> list[str]:
-    full = not all(math.isnan(r.mean_gain) for r in rows)
+    full = not all(math.isnan(r.held_gain) for r in rows)
     out = [f"**{name}**: {a.points} runs, {a.near_boundary} within 20 % of the predicted boundary; "
            f"{a.decisive} predicted outside +-0.05 1/s, of which {a.agreeing} agree ({100 * a.fraction:.1f} %); "
            "observed " + ", ".join(f"{k} {v}" for k, v in sorted(a.classes.items()))]
     if full:
-        from ves_cosim.stability_grid import agreement, with_mean_gain
-        m = agreement(with_mean_gain(rows))
-        out[0] += (f"; the model with the mean valve gain: {m.decisive} outside +-0.05 1/s, of which "
+        from ves_cosim.stability_grid import agreement, with_held_gain
+        m = agreement(with_held_gain(rows))
+        out[0] += (f"; the model with the worse valve gain held: {m.decisive} outside +-0.05 1/s, of which "
                    f"{m.agreeing} agree ({100 * m.fraction:.1f} %)")
     out.append("")
-    out += ["| zeta | f/F | predicted boundary m1/m" + (" | mean valve gain" if full else "")
+    out += ["| zeta | f/F | predicted boundary m1/m" + (" | worse valve gain held" if full else "")
             + " | observed: stable up to, unstable from |",
             "|---|---|---|" + ("---|" if full else "") + "---|"]
     for key in sorted({(r.zeta, r.frequency_ratio) for r in rows}):
         group = [r for r in rows if (r.zeta, r.frequency_ratio) == key]
         lo, hi = observed_bracket(group)
         out.append(f"| {key[0]:g} | {key[1]:g} | {group[0].boundary:.3f}"
-                   + (f" | {group[0].mean_boundary:.3f}" if full else "") + f" | {_fmt(lo, '.2f')}, {_fmt(hi, '.2f')} |")
+                   + (f" | {group[0].held_boundary:.3f}" if full else "") + f" | {_fmt(lo, '.2f')}, {_fmt(hi, '.2f')} |")
     bad = a.disagreements + a.undecided
     if bad:
-        out += ["", "| run | m1/m | f/F | zeta | predicted 1/s (Hz) | " + ("mean valve gain 1/s | " if full else "")
+        out += ["", "| run | m1/m | f/F | zeta | predicted 1/s (Hz) | " + ("worse valve gain held 1/s | " if full else "")
                 + "observed 1/s | class |", "|---|---|---|---|---|" + ("---|" if full else "") + "---|---|"]
         for r in bad:
             out.append(f"| {r.index} | {r.mass_ratio:.2f} | {r.frequency_ratio:g} | {r.zeta:g} | "
                        f"{r.predicted:+.3f} ({_fmt(r.predicted_hz, '.2f')}) | "
-                       + (f"{r.mean_gain:+.3f} | " if full else "") + f"{_fmt(r.observed, '+.3f')} | {r.kind} |")
+                       + (f"{r.held_gain:+.3f} | " if full else "") + f"{_fmt(r.observed, '+.3f')} | {r.kind} |")
     return out
 
 
@@ -128,10 +128,10 @@ def figure(path: Path, title: str, rows, curves: dict, trip: str = "tripped") ->
     zetas = sorted(curves)
     fig, axes = plt.subplots(1, len(zetas), figsize=(6 * len(zetas), 4.8), sharey=True, squeeze=False)
     for ax, zeta in zip(axes[0], zetas):
-        f, verdict, mean = (np.array(c) for c in zip(*curves[zeta]))
-        ax.plot(f, verdict, "k-", label="predicted boundary" + ("" if np.all(np.isnan(mean)) else " (the verdict: worse valve gain)"))
-        if not np.all(np.isnan(mean)):
-            ax.plot(f, mean, "k--", lw=1, label="the model with the mean valve gain")
+        f, verdict, held = (np.array(c) for c in zip(*curves[zeta]))
+        ax.plot(f, verdict, "k-", label="predicted boundary" + ("" if np.all(np.isnan(held)) else " (the verdict: switching valve)"))
+        if not np.all(np.isnan(held)):
+            ax.plot(f, held, "k--", lw=1, label="the worse valve gain held")
         group = [r for r in rows if r.zeta == zeta]
         for kind, (marker, colour) in MARKERS.items():
             pts = [r for r in group if r.kind == kind]
@@ -190,7 +190,7 @@ def main() -> int:
             curves = dense_boundary(rows, sorted(set(np.geomspace(grid[0], grid[-1], args.dense).round(6)) | set(grid)))
         else:
             curves = grid_boundary(rows)
-        idealised = all(math.isnan(r.mean_gain) for r in rows)
+        idealised = all(math.isnan(r.held_gain) for r in rows)
         trip = "stopped at the divergence bound" if idealised else "tripped a safety check (after growing)"
         figure(args.figure, sweep.description, rows, curves, trip)
         print(f"\nfigure: {args.figure}")

@@ -5,7 +5,8 @@
 For ``puma_on_msd`` and the eight SRMS VES scenarios, as committed and with the
 controller's ``compensate.robot`` on (the SRMS cases; table 4.1 is physical data, which the
 option refuses): the verdict of ``ves-cosim stability`` (ves_cosim/stability.py: the
-least stable mode's growth rate and frequency with the worse valve gain, the margin) and
+least stable mode's growth rate and frequency with the switching valve, each gain held
+alone beside it, the margin) and
 the growth rate of the run's residual vibration after the robot's motion ends at 5 s,
 -zeta 2 pi f from the frequency and the damping ratio of the flange's largest coordinate
 (ves_cosim/srms_comparison.py's ``dominant``: the spectrum's peak and the Hilbert
@@ -97,13 +98,13 @@ def rows(skip_runs: bool = False) -> list[dict]:
 
 
 def table(rows_: list[dict]) -> str:
-    lines = ["| case | compensate.robot | verdict | least stable mode (worse gain) | other gain | margin: payload scale, "
-             "critical mass ratio (now) | observed residual growth | agree |",
+    lines = ["| case | compensate.robot | verdict | least stable mode (switching valve) | valve gains held: extend, "
+             "retract | margin: payload scale, critical mass ratio (now) | observed residual growth | agree |",
              "|---|---|---|---|---|---|---|---|"]
     for r in rows_:
         p = r["prediction"]
-        w = p.worse
-        other = next(d for d in p.directions if d is not w)
+        w = p.verdict
+        held = {d.direction: d for d in p.directions if d is not w}
         obs = r["observed"]
         agree = "" if obs is None else ("yes" if (obs[0] > 0) == (p.status == "unstable") else "no")
         scale = "> 10^4" if math.isinf(p.critical_scale) else f"{p.critical_scale:.3g}"
@@ -111,8 +112,8 @@ def table(rows_: list[dict]) -> str:
                  else "none fed back" if not p.fed_back else f"- ({p.mass_ratio:.3g})")
         lines.append(
             f"| {r['case'].removeprefix('srms_').removesuffix('_ves')} | {'on' if r['robot'] else 'off'} | "
-            f"{p.status} | {w.growth_per_s:+.3f} 1/s at {w.frequency_hz:.3g} Hz ({w.direction}) | "
-            f"{other.growth_per_s:+.3f} 1/s at {other.frequency_hz:.3g} Hz | {scale}, {ratio} | "
+            f"{p.status} | {w.growth_per_s:+.3f} 1/s at {w.frequency_hz:.3g} Hz | "
+            + ", ".join(f"{held[d].growth_per_s:+.3f}" for d in ("extend", "retract")) + f" 1/s | {scale}, {ratio} | "
             + ("not run |" if obs is None else f"{obs[0]:+.3f} 1/s at {obs[1]:.2g} Hz |") + f" {agree} |")
     return "\n".join(lines)
 

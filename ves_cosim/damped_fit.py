@@ -28,7 +28,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import linalg, signal
+from scipy import linalg
 from threadpoolctl import threadpool_limits
 
 __all__ = ["Component", "fit", "dominant_component"]

@@ -6,11 +6,17 @@ controller -> actuators (leg commands) -> robot (platform pose, twist, twist der
 -> sensor (wrench) -> controller (A/D counts). Its instances' parameters become the
 components' own parameter objects exactly as the FMU adapters build them
 (:func:`component_parameters`, the one place that reads scenario values), and the loop is
-linearised about rest at the home pose with quantization and noise off, each valve gain in
-turn (extending, retracting: the verdict is the worse), the robot frozen at instants of its
-planned motion (``SAMPLES`` over the run; the worst instant is the one of largest growth
-rate). The verdict is the least stable Floquet mode's growth rate per second (> 0:
-unstable) with its frequency, and the margin is the critical payload scale: the factor on
+linearised about rest at the home pose with quantization and noise off, the robot frozen
+at instants of its planned motion (``SAMPLES`` over the run; the worst instant is the one
+of largest growth rate). The valve's gain switches with the sign of its current (17.4 and
+11.3 1/s at Kp 8500); about rest a leg's oscillation swings its current both ways, and the
+describing function of that switching is the mean of the two gains
+(:data:`components.stability.leg_loop.SWITCHING`): the verdict is the least stable Floquet
+mode's growth rate per second with the switching valve (> 0: unstable) and its frequency.
+Each gain held alone, as in a leg moving one way for long, is analysed beside it and
+printed; where one of those grows and the verdict does not, the prediction says so
+(:attr:`Prediction.held_unstable`: a long one-way motion may grow while it lasts). The
+margin is the critical payload scale of the verdict's loop: the factor on
 the mass properties of everything above the load cells (robot and plates) at which the
 loop loses stability, with the mass ratio it corresponds to along that payload's inertia
 (scale x max |eig(M^-1 M1)|, E.20's ratio: M the emulated base's mass, M1 the payload's
@@ -33,7 +39,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from components.stability.ves_loop import DIRECTIONS, LoopModel, LoopParameters, NotLinearisable
+from components.stability.leg_loop import ANALYSES, DIRECTIONS, SWITCHING, loop_gain_per_s
+from components.stability.ves_loop import LoopModel, LoopParameters, NotLinearisable
 
 from components.actuators.core import ActuatorParams
 from components.controller.core import ControllerParams
@@ -169,7 +176,8 @@ def loop_parameters(scenario) -> tuple[LoopParameters, dict]:
 
 @dataclass(frozen=True)
 class DirectionResult:
-    """The least stable mode with one valve gain, at the worst instant."""
+    """The least stable mode with one valve gain analysed (:data:`ANALYSES`: the switching
+    valve's, or one held alone), at the worst instant."""
 
     direction: str
     gain_per_s: float
@@ -185,7 +193,7 @@ class Prediction:
     status: str                               #: "stable", "unstable", "cannot predict", "not applicable"
     reason: str = ""
     instances: dict = field(default_factory=dict)
-    directions: tuple = ()                    #: DirectionResult per valve gain, at the worst instant
+    directions: tuple = ()                    #: DirectionResult per valve gain analysed, at the worst instant
     worst_time_s: float | None = None
     critical_scale: float | None = None
     mass_ratio: float | None = None           #: E.20's ratio of the payload now
@@ -193,8 +201,21 @@ class Prediction:
     wall_s: float = 0.0
 
     @property
-    def worse(self) -> DirectionResult | None:
-        return max(self.directions, key=lambda d: d.growth_per_s) if self.directions else None
+    def verdict(self) -> DirectionResult | None:
+        """The switching valve's least stable mode: what the status says."""
+        return next((d for d in self.directions if d.direction == SWITCHING), None)
+
+    @property
+    def held(self) -> DirectionResult | None:
+        """The worse of the two gains held alone (a leg moving one way for long)."""
+        held = [d for d in self.directions if d.direction in DIRECTIONS]
+        return max(held, key=lambda d: d.growth_per_s) if held else None
+
+    @property
+    def held_unstable(self) -> bool:
+        """Stable with the switching valve but growing with one gain held: a run whose legs
+        move one way for long may grow while they do."""
+        return self.status == "stable" and self.held is not None and self.held.growth_per_s > 0.0
 
     @property
     def exit_code(self) -> int:
@@ -220,7 +241,8 @@ class Prediction:
                f"-> sensor '{i['sensor']}'; linearised at rest at home, quantization off, period "
                f"{self.period_s * 1e3:.4g} ms"]
         for d in self.directions:
-            out.append(f"  valve gain {d.direction:7s} (K_L {d.gain_per_s:.3g} 1/s): least stable mode "
+            label = "switching" if d.direction == SWITCHING else f"{d.direction} held"
+            out.append(f"  valve gain {label:14s} (K_L {d.gain_per_s:.3g} 1/s): least stable mode "
                        f"{d.frequency_hz:.3g} Hz, growth {d.growth_per_s:+.3g} 1/s "
                        f"(|multiplier| {d.multiplier:.5f} per period)")
         if self.worst_time_s is not None:
@@ -235,9 +257,14 @@ class Prediction:
             else:
                 ratio = ""
             out.append(f"  margin: stable up to {scale} x the payload's mass properties (robot and plates){ratio}")
-        w = self.worse
-        out.append(f"verdict: {self.status.upper()} ({w.direction} gain: growth {w.growth_per_s:+.3g} 1/s at "
+        w = self.verdict
+        out.append(f"verdict: {self.status.upper()} (switching valve: growth {w.growth_per_s:+.3g} 1/s at "
                    f"{w.frequency_hz:.3g} Hz)")
+        if self.held_unstable:
+            h = self.held
+            out.append(f"  caution: with the valves held at the {h.direction} gain the loop grows at "
+                       f"{h.growth_per_s:+.3g} 1/s ({h.frequency_hz:.3g} Hz): a motion that moves the legs "
+                       "one way for long may grow while it lasts")
         return out
 
     def __str__(self) -> str:
@@ -245,11 +272,12 @@ class Prediction:
 
     def as_dict(self) -> dict:
         """For the run manifest."""
-        w = self.worse
+        w, h = self.verdict, self.held
         return {"status": self.status, "reason": self.reason,
                 "growth_per_s": None if w is None else w.growth_per_s,
                 "frequency_hz": None if w is None else w.frequency_hz,
-                "direction": None if w is None else w.direction,
+                "held_growth_per_s": None if h is None else h.growth_per_s,
+                "held_direction": None if h is None else h.direction,
                 "worst_time_s": self.worst_time_s, "critical_scale": self.critical_scale,
                 "critical_mass_ratio": self.critical_mass_ratio}
 
@@ -295,35 +323,27 @@ def _predict_loop(params, start, stop, samples, instances) -> Prediction:
     t0 = time.perf_counter()
     model = LoopModel(params)
     times = _instants(params, start, stop, samples)
-    terms0 = model.payload_terms(times[0])
-    first = {d: model.loop(d, times[0], terms=terms0) for d in DIRECTIONS}
-    worse = max(first, key=lambda d: first[d].growth_rate())
-    # the motion is searched with the worse gain at its start; both are compared at the worst instant
-    worst_t, worst_terms, worst_loop = times[0], terms0, first[worse]
-    for t in times[1:]:
+    # the motion is searched with the verdict's (switching) valve; the held gains are
+    # analysed at the instant it finds
+    worst_t, worst_terms, worst_loop = None, None, None
+    for t in times:
         terms = model.payload_terms(t)
-        loop = model.loop(worse, t, terms=terms)
-        if loop.growth_rate() > worst_loop.growth_rate():
+        loop = model.loop(SWITCHING, t, terms=terms)
+        if worst_loop is None or loop.growth_rate() > worst_loop.growth_rate():
             worst_t, worst_terms, worst_loop = t, terms, loop
-    loops = {d: (worst_loop if d == worse else
-                 first[d] if worst_t == times[0] else model.loop(d, worst_t, terms=worst_terms)) for d in DIRECTIONS}
+    loops = {d: worst_loop if d == SWITCHING else model.loop(d, worst_t, terms=worst_terms) for d in ANALYSES}
     results = []
-    for d in DIRECTIONS:
+    for d in ANALYSES:
         mode = loops[d].least_stable()
-        results.append(DirectionResult(d, _gain(params, d), mode.growth_per_s, mode.frequency_hz,
+        results.append(DirectionResult(d, loop_gain_per_s(params.servo, d), mode.growth_per_s, mode.frequency_hz,
                                        abs(mode.multiplier)))
-    w = max(results, key=lambda r: r.growth_per_s)
-    scale = model.critical_scale(w.direction, worst_t, rel_tol=1e-2, terms=worst_terms,
-                                 at_one=loops[w.direction].spectral_radius())
+    w = next(r for r in results if r.direction == SWITCHING)
+    scale = model.critical_scale(SWITCHING, worst_t, rel_tol=1e-2, terms=worst_terms,
+                                 at_one=worst_loop.spectral_radius())
     ratio = _mass_ratio(model, worst_terms, worst_t)
     status = "unstable" if w.growth_per_s > 0.0 else "stable"
     return Prediction(status, "", instances or {}, tuple(results), worst_t if len(times) > 1 else None,
                       scale, ratio, params.period_ticks * params.tick_s, time.perf_counter() - t0)
-
-
-def _gain(params: LoopParameters, direction: str) -> float:
-    from components.actuators.servo import loop_gain_per_s
-    return loop_gain_per_s(params.servo, direction)
 
 
 def predict(scenario, samples: int = SAMPLES) -> Prediction:

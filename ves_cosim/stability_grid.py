@@ -10,10 +10,10 @@ m1/m x the frequency ratio f/F at two dampings:
   the critical mass ratio of its spectral radius;
 * **(b) the full VES loop with a rigid mass on the sensor** (a controller in admittance
   mode): the prediction is ``ves-cosim stability``'s verdict (:func:`.stability.predict`:
-  the worse of the two valve gains), the boundary the critical payload scale of either
-  gain times the point's mass ratio. Beside it, the same model with the mean of the two
-  gains (:func:`mean_valve_gain`), which is what a valve switching its gain with the sign
-  of the current amounts to for a small oscillation about rest.
+  the valve switching its gain with the sign of its current, whose describing function is
+  the mean of the two gains), the boundary its critical payload scale times the point's
+  mass ratio. Beside it, the worse of the two gains held alone (the bracket a leg moving
+  one way would see; the verdict of the model's first version).
 
 What a point is (mass ratio, f/F, zeta, gravity) is read from the point's scenario through
 the components' typed parameters (``ves_cosim/parameters.py``), never from the sweep's
@@ -45,14 +45,15 @@ from components.controller.admittance import AdmittanceParams
 from components.controller.core import ControllerParams
 from components.payload.core import PayloadParams
 from components.stability import acceleration_feedback as af
-from components.stability.ves_loop import DIRECTIONS, LoopModel, LoopParameters
+from components.stability.leg_loop import DIRECTIONS, SWITCHING
+from components.stability.ves_loop import LoopModel, LoopParameters
 
 from .parameters import instance_parameters
 from .paths import PROJECT_DIR
 from .stability_points import base_model_text, control_rate_hz, mounting_text, plate_split
 
 __all__ = ["BAND", "NEAR", "DATA_DIR", "GridRow", "Agreement", "data_file_text", "data_files_named",
-           "mean_valve_gain", "evaluate", "agreement", "with_mean_gain", "idealised_boundary", "full_loop_boundaries"]
+           "evaluate", "agreement", "with_held_gain", "idealised_boundary", "full_loop_boundaries"]
 
 #: Predicted growth rates within +-BAND 1/s are too slow for a run to tell (issue 20)
 BAND = 0.05
@@ -86,16 +87,6 @@ def data_files_named(sweep_path: Path) -> list[str]:
     return sorted(set(re.findall(r"stability_grid/([A-Za-z0-9_.]+\.toml)", text)))
 
 
-def mean_valve_gain(params: LoopParameters) -> LoopParameters:
-    """The loop with both valve gains at their mean: the describing function of a valve whose
-    gain switches with the sign of the current (a current i sin(wt) through K+ when positive
-    and K- when negative has the fundamental (K+ + K-)/2 i sin(wt))."""
-    s = params.servo
-    mean = 0.5 * (s.valve_gain_extend_m_s_per_mA + s.valve_gain_retract_m_s_per_mA)
-    return dataclasses.replace(params, servo=dataclasses.replace(
-        s, valve_gain_extend_m_s_per_mA=mean, valve_gain_retract_m_s_per_mA=mean))
-
-
 @dataclass(frozen=True)
 class GridRow:
     """One run of a grid beside its prediction."""
@@ -108,12 +99,12 @@ class GridRow:
     base_mass: float                    #: the emulated base's translational mass, kg
     predicted: float                    #: growth rate of the least stable mode, 1/s (the verdict's)
     predicted_hz: float                 #: its frequency (nan for the idealised loop)
-    mean_gain: float                    #: the full loop with the mean valve gain, 1/s (nan for (a))
+    held_gain: float                    #: the full loop with the worse valve gain held, 1/s (nan for (a))
     status: str                         #: the run's
     observed: float                     #: the envelope's growth rate, 1/s (nan: no fit)
     kind: str                           #: the growth metric's class, or the run's status if it has none
     boundary: float = math.nan          #: predicted critical m1/m at this f/F and zeta
-    mean_boundary: float = math.nan     #: ... with the mean valve gain
+    held_boundary: float = math.nan     #: ... with the worse valve gain held
 
     @property
     def decisive(self) -> bool:
@@ -166,7 +157,7 @@ def _idealised(typed: dict) -> dict:
     ratio = mass.mass_kg / m
     return {"mass_ratio": ratio, "frequency_ratio": f / F, "zeta": zeta, "gravity": False, "base_mass": m,
             "predicted": af.idealised_growth_rate(ratio, f / F, zeta, f), "predicted_hz": math.nan,
-            "mean_gain": math.nan}
+            "held_gain": math.nan}
 
 
 def _full_loop(scenario, controller: ControllerParams) -> tuple[dict, LoopParameters]:
@@ -174,11 +165,11 @@ def _full_loop(scenario, controller: ControllerParams) -> tuple[dict, LoopParame
     params, _ = loop_parameters(scenario)
     m, F, zeta = _base(controller.admittance.model, 6)
     m1 = sum(params.robot.plate_masses_kg) + params.robot.model.total_mass
-    verdict = predict(scenario).worse
-    mean = LoopModel(mean_valve_gain(params)).loop(DIRECTIONS[0]).least_stable()
+    prediction = predict(scenario)
+    verdict, held = prediction.verdict, prediction.held
     return ({"mass_ratio": m1 / m, "frequency_ratio": 1.0 / (controller.period_s * F), "zeta": zeta,
              "gravity": bool(params.robot.gravity), "base_mass": m, "predicted": verdict.growth_per_s,
-             "predicted_hz": verdict.frequency_hz, "mean_gain": mean.growth_per_s}, params)
+             "predicted_hz": verdict.frequency_hz, "held_gain": held.growth_per_s}, params)
 
 
 def idealised_boundary(frequency_ratio: float, zeta: float) -> float:
@@ -187,11 +178,12 @@ def idealised_boundary(frequency_ratio: float, zeta: float) -> float:
 
 
 def full_loop_boundaries(params: LoopParameters, mass_ratio: float) -> dict:
-    """The full loop's critical m1/m (``params``' payload is ``mass_ratio``): for each valve
-    gain, the verdict's (the lower) and the mean gain's."""
-    out = {d: LoopModel(params).critical_scale(d, rel_tol=1e-5) * mass_ratio for d in DIRECTIONS}
-    out["verdict"] = min(out[d] for d in DIRECTIONS)
-    out["mean"] = LoopModel(mean_valve_gain(params)).critical_scale(DIRECTIONS[0], rel_tol=1e-5) * mass_ratio
+    """The full loop's critical m1/m (``params``' payload is ``mass_ratio``): the verdict's
+    (the switching valve), each valve gain held alone, and the lower of those."""
+    model = LoopModel(params)
+    out = {d: model.critical_scale(d, rel_tol=1e-5) * mass_ratio for d in (SWITCHING, *DIRECTIONS)}
+    out["verdict"] = out[SWITCHING]
+    out["held"] = min(out[d] for d in DIRECTIONS)
     return out
 
 
@@ -228,13 +220,13 @@ def evaluate(sweep_path: Path, summary_path: Path, boundaries: bool = True) -> l
         row = GridRow(point.index, **values, status=table[point.index]["status"], observed=rate, kind=kind)
         key = (round(row.frequency_ratio, 9), round(row.zeta, 9), row.gravity)
         if not boundaries:
-            groups[key] = {"verdict": math.nan, "mean": math.nan}
+            groups[key] = {"verdict": math.nan, "held": math.nan}
         elif key not in groups:         # the boundary once per (f/F, zeta)
             if params is None:
-                groups[key] = {"verdict": idealised_boundary(row.frequency_ratio, row.zeta), "mean": math.nan}
+                groups[key] = {"verdict": idealised_boundary(row.frequency_ratio, row.zeta), "held": math.nan}
             else:
                 groups[key] = full_loop_boundaries(params, row.mass_ratio)
-        rows.append(dataclasses.replace(row, boundary=groups[key]["verdict"], mean_boundary=groups[key]["mean"]))
+        rows.append(dataclasses.replace(row, boundary=groups[key]["verdict"], held_boundary=groups[key]["held"]))
     return rows
 
 
@@ -255,9 +247,9 @@ class Agreement:
         return self.agreeing / self.decisive if self.decisive else math.nan
 
 
-def with_mean_gain(rows: list[GridRow]) -> list[GridRow]:
-    """The full loop's rows as the model with the mean valve gain predicts them."""
-    return [dataclasses.replace(r, predicted=r.mean_gain, boundary=r.mean_boundary) for r in rows]
+def with_held_gain(rows: list[GridRow]) -> list[GridRow]:
+    """The full loop's rows as the model with the worse valve gain held predicts them."""
+    return [dataclasses.replace(r, predicted=r.held_gain, boundary=r.held_boundary) for r in rows]
 
 
 def agreement(rows: list[GridRow]) -> Agreement:

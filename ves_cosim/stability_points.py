@@ -149,7 +149,7 @@ def rigid_mass_scenario(mass_ratio: float, frequency_ratio: float | None = None,
 
 def full_loop_point(mass_ratio: float, frequency_ratio: float | None = None, zeta: float | None = None, *,
                     gravity: bool = False, base_mass: float = 500.0, **kw):
-    """The prediction (:class:`.stability.Prediction`) for point (b); its ``worse`` direction's
+    """The prediction (:class:`.stability.Prediction`) for point (b); its ``verdict``'s
     ``growth_per_s`` is the predicted growth rate."""
     import master
 

@@ -40,10 +40,28 @@ import numpy as np
 from .. import filters as flt
 from ..actuators import servo as sv
 
-__all__ = ["DIRECTIONS", "LegLoop", "leg_loop"]
+__all__ = ["DIRECTIONS", "SWITCHING", "ANALYSES", "LegLoop", "leg_loop", "loop_gain_per_s"]
 
-#: The two valve gains the linear model is built for (report eq 2.17 text).
+#: The two valve gains of the hardware (report eq 2.17 text), each a linear model of a
+#: valve held on one side (a leg moving one way for long).
 DIRECTIONS = ("extend", "retract")
+#: The valve switching its gain with the sign of its current, as it does in a small
+#: oscillation about rest: a current i sin(wt) through K+ while positive and K- while
+#: negative has the fundamental (K+ + K-)/2 i sin(wt) (its describing function, exact and
+#: independent of the amplitude for a gain that switches at zero), so the linear model of
+#: the oscillation carries the mean of the two gains (docs/stability.md).
+SWITCHING = "switching"
+#: Every valve gain the model is built for: the verdict's (switching) and the two held ones.
+ANALYSES = (SWITCHING, *DIRECTIONS)
+
+
+def loop_gain_per_s(params: sv.ServoParams, analysis: str) -> float:
+    """The velocity-loop gain K_L of ``analysis`` (one of :data:`ANALYSES`), 1/s."""
+    if analysis == SWITCHING:
+        return 0.5 * sum(sv.loop_gain_per_s(params, d) for d in DIRECTIONS)
+    if analysis not in DIRECTIONS:
+        raise ValueError(f"the valve gain analysed must be one of {ANALYSES}, got {analysis!r}")
+    return sv.loop_gain_per_s(params, analysis)
 
 
 @dataclass(frozen=True, eq=False)
@@ -145,20 +163,20 @@ def _cascade(params: sv.ServoParams, location: str):
 
 
 def leg_loop(params: sv.ServoParams, direction: str) -> LegLoop:
-    """The linear model of one leg loop of ``params`` with the valve gain of ``direction``.
+    """The linear model of one leg loop of ``params`` with the valve gain of ``direction``
+    (held on one side, or :data:`SWITCHING`: their mean).
 
     Parameters
     ----------
     params : ServoParams
         The actuators' own parameters (the adapter builds them from the scenario).
-    direction : {"extend", "retract"}
+    direction : {"switching", "extend", "retract"}
 
     Returns
     -------
     LegLoop
     """
-    if direction not in DIRECTIONS:
-        raise ValueError(f"direction must be one of {DIRECTIONS}, got {direction!r}")
+    loop_gain_per_s(params, direction)          # refuses an unknown analysis
     ref, vel, acc = (_cascade(params, loc) for loc in ("reference", "velocity", "acceleration"))
     lag = params.derivative_lag if params.kd != 0.0 else 0
     names = (["L", "v", "w", "S"] + [f"H{i + 1}" for i in range(lag)]
@@ -169,7 +187,7 @@ def leg_loop(params: sv.ServoParams, direction: str) -> LegLoop:
     n = b.n
     Ad, Bd = sv.actuator_discretization(params.valve_tau_s, params.sample_period_s)
     # valve speed per unit Kp per metre of error: the loop gain at Kp = 1 (kp > 0 or 0)
-    g = sv.loop_gain_per_s(dataclasses.replace(params, kp=1.0), direction)
+    g = loop_gain_per_s(dataclasses.replace(params, kp=1.0), direction)
     m, spu = params.samples_averaged, params.samples_per_update
     L, v, w, S, c = b.var("L"), b.var("v"), b.var("w"), b.var("S"), b.input()
     H = b.block("H", lag)
@@ -208,7 +226,7 @@ def leg_loop(params: sv.ServoParams, direction: str) -> LegLoop:
     out = {"length": b.var("L")[:n], "velocity": b.var("Pv")[:n], "acceleration": b.var("Pa")[:n]}
     for a_ in (As, Bs, *out.values()):
         a_.setflags(write=False)
-    return LegLoop(tuple(names), As, Bs, out, direction, sv.loop_gain_per_s(params, direction),
+    return LegLoop(tuple(names), As, Bs, out, direction, loop_gain_per_s(params, direction),
                    params.sample_period_s)
 
 

@@ -13,8 +13,9 @@ kinematics (report 2.5) gives the platform's pose, twist and twist derivative; t
 sensor (every ``sensor_ticks``) filters it with its 2-pole Butterworth (report 2.2).
 
 Linearised about rest at an operating pose (home by default) with quantization and noise
-off, the end stops and saturations out of reach, one valve gain for every leg (each
-direction analysed; the verdict is the worse), the robot frozen at an instant of its
+off, the end stops and saturations out of reach, one valve gain for every leg (the
+switching valve's describing function, the mean of its two gains, for the verdict; each
+gain held alone as well, :data:`.leg_loop.ANALYSES`), the robot frozen at an instant of its
 motion (its joint angles, rates and accelerations at t), this is a linear periodic
 system. Its period is the least common multiple of the decimations and the PD's three
 samples (87 ticks, 0.03 s, for 2900 Hz legs, robot and sensor under a 100 Hz controller);
@@ -70,7 +71,7 @@ from ..robot.core import RobotParams, outputs_at
 from ..manipulator.trajectory import evaluate_floats
 from ..sensor import core as sensor_core
 from . import linearise as lin
-from .leg_loop import DIRECTIONS, LegLoop, leg_loop
+from .leg_loop import ANALYSES, DIRECTIONS, SWITCHING, LegLoop, leg_loop
 
 __all__ = ["LoopParameters", "LinearLoop", "Mode", "LoopModel", "NotLinearisable"]
 
@@ -350,6 +351,19 @@ def _chain(legs: LegLoop, filt, robot_ticks: int, sensor_ticks: int, controller_
     return _Chain(Phi, Psi, Z, rest, n)
 
 
+def _lead_coefficients(lead: ld.LeadParams, analysis: str) -> tuple[float, float]:
+    """The lead's (a1, a2) for a valve gain analysed. The controller switches them with the
+    sign of the leg's commanded rate; in an oscillation their describing function is the
+    mean of the two, as the valve's (a1 multiplies the rate; a2 the acceleration, a quarter
+    cycle from the rate, whose product with itself weighs both halves of the rate's cycle
+    alike and whose product with the rate integrates to zero over each half, so the
+    switching adds no quadrature term)."""
+    if analysis == SWITCHING:
+        pairs = [ld.coefficients(lead, lead.gain(d)) for d in DIRECTIONS]
+        return tuple(0.5 * (x + y) for x, y in zip(*pairs))
+    return ld.coefficients(lead, lead.gain(analysis))
+
+
 class LoopModel:
     """The linear model of one loop: the parts that do not depend on the instant or the
     scale are built once (the chains of each valve direction, the Jacobians of the
@@ -423,8 +437,8 @@ class LoopModel:
     def loop(self, direction: str, t: float = 0.0, scale: float = 1.0, terms: dict | None = None) -> LinearLoop:
         """The loop with the valve gain of ``direction``, the robot at instant t, the payload's
         mass properties times ``scale``."""
-        if direction not in DIRECTIONS:
-            raise ValueError(f"direction must be one of {DIRECTIONS}, got {direction!r}")
+        if direction not in ANALYSES:
+            raise ValueError(f"the valve gain analysed must be one of {ANALYSES}, got {direction!r}")
         p = self.params
         c = p.controller
         ch = self.chain(direction)
@@ -475,7 +489,7 @@ class LoopModel:
         command[:, layout["pose"]] = self.J_pose
         lead_terms = None
         if lead is not None:
-            a1, a2 = ld.coefficients(lead, lead.gain(direction))
+            a1, a2 = _lead_coefficients(lead, direction)
             alpha = ld.filter_gain(lead)
             command[:, layout["twist"]] = a1 * self.J_twist
             command[:, layout["lead"]] = a2 * I6

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from components.actuators import servo as sv
-from components.stability.leg_loop import bandwidth_hz, leg_loop
+from components.stability.leg_loop import SWITCHING, bandwidth_hz, leg_loop
 from components.stewart.geometry import load_geometry
 
 GEOM = load_geometry()
@@ -99,8 +99,22 @@ def test_the_rest_state_is_the_cores_rest():
 
 
 def test_bad_direction_is_refused():
-    with pytest.raises(ValueError, match="direction"):
+    with pytest.raises(ValueError, match="valve gain analysed"):
         leg_loop(_params(), "sideways")
+
+
+def test_the_switching_valve_is_the_servo_with_the_mean_of_its_gains():
+    # the describing function of the gain switching with the current's sign: the servo's
+    # own loop with both valve gains set to their mean, built through the held path
+    p = _params()
+    mean = 0.5 * (p.valve_gain_extend_m_s_per_mA + p.valve_gain_retract_m_s_per_mA)
+    held = leg_loop(dataclasses.replace(p, valve_gain_extend_m_s_per_mA=mean, valve_gain_retract_m_s_per_mA=mean),
+                    "extend")
+    switching = leg_loop(p, SWITCHING)
+    np.testing.assert_allclose(switching.A, held.A, rtol=1e-14, atol=1e-16)
+    np.testing.assert_allclose(switching.B, held.B, rtol=1e-14, atol=1e-16)
+    lo, hi = sorted(leg_loop(p, d).gain_per_s for d in ("extend", "retract"))
+    assert lo < switching.gain_per_s < hi
 
 
 @pytest.mark.parametrize("kp", [8500.0, 4250.0])

@@ -65,7 +65,7 @@ def test_the_compensated_ves_moves_as_the_arm_would(case):
 def test_every_compensated_case_is_predicted_stable_with_a_margin(case):
     prediction = predict(master.load(sc.ves_path(case, variant="compensated")))
     assert prediction.status == "stable", str(prediction)
-    assert prediction.worse.growth_per_s < 0
+    assert prediction.verdict.growth_per_s < 0
     # the margin (the payload scale at which the loop is lost, found apart from the
     # verdict) agrees with it: beyond the payload the case carries
     assert prediction.critical_scale > 1.0, str(prediction)
@@ -82,7 +82,7 @@ def test_an_over_tuned_compensation_is_predicted_unstable_refused_and_grows(tmp_
     assert main(["stability", str(path)]) == 6
     assert "verdict: UNSTABLE" in capsys.readouterr().out
     prediction = predict(master.load(path))
-    assert prediction.worse.growth_per_s > 1.0
+    assert prediction.verdict.growth_per_s > 1.0
     # the committed tuning is stable: the over-tuning is what loses the loop
     assert predict(master.load(sc.ves_path("unberth_doss", variant="compensated"))).status == "stable"
     refused = tmp_path / "strict"
@@ -96,7 +96,7 @@ def test_an_over_tuned_compensation_is_predicted_unstable_refused_and_grows(tmp_
     except StopConditionMet as exc:
         r = exc.results
     assert r["controller.safety.code"][-1] == 1          # velocity
-    f = prediction.worse.frequency_hz
+    f = prediction.verdict.frequency_hz
     band = (0.75 * f, 1.25 * f)
     for i in (2, 3):
         g = envelope_growth(r["time"], r[f"controller.command.pose[{i}]"], band_hz=band, window_s=0.25,

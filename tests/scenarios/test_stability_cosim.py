@@ -14,6 +14,7 @@ from scipy.optimize import brentq
 
 import master
 from components.stability.envelope import envelope_growth
+from components.stability.leg_loop import SWITCHING
 from components.stability.ves_loop import LoopModel
 from master.errors import StopConditionMet
 from ves_cosim.stability import loop_parameters
@@ -23,6 +24,8 @@ pytestmark = pytest.mark.slow
 
 EXTEND = 1.18 * 0.0254          # m/s per mA: the report's extending valve gain
 OFFSET = (0.0005, 0.0003, 0.001, 0.001, 0.0, 0.0005)
+#: The committed loop's critical m1/m on table 4.1's base (README "Results": the sweep and the script)
+COSIMULATION_BRACKET = (1.499, 1.517)
 
 
 def _run(path):
@@ -86,10 +89,21 @@ def test_the_mode_that_grows_in_the_committed_loop_has_the_models_frequency(tmp_
     freqs = np.fft.rfftfreq(8192, d=float(t[1] - t[0]))
     band = (freqs > 1.0) & (freqs < 10.0)
     observed = float(freqs[band][np.argmax(spectrum[band])])
-    _, loop = _model(path)
+    _, loop = _model(path, SWITCHING)          # the verdict's valve
     predicted = loop.least_stable().frequency_hz
     assert loop.least_stable().growth_per_s > 0.0
     assert predicted == pytest.approx(observed, rel=0.10)
+
+
+def test_the_verdicts_critical_mass_ratio_is_the_cosimulations(tmp_path):
+    # table 4.1's base with gravity off: the committed loop decays at m1/m = 1.500 and grows
+    # at 1.5125 (sweeps/critical_mass.toml, 16 s runs; analysis/critical_mass.py: 1.499-1.517)
+    def radius(m):
+        return _model(rigid_mass_scenario(m, folder=tmp_path / f"{m:.5f}"), SWITCHING)[1].spectral_radius() - 1.0
+
+    critical = brentq(radius, 1.0, 2.0, xtol=1e-3)
+    low, high = COSIMULATION_BRACKET
+    assert 0.95 * low <= critical <= 1.05 * high, critical
 
 
 #: The compensations of the legs' lag on top of the robot's (components/controller/lead.py): the

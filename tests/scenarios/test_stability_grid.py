@@ -17,7 +17,7 @@ from components.controller.admittance import load_admittance_model
 from components.stewart.mounting import load_mounting
 from ves_cosim.cli import main
 from ves_cosim.stability_grid import (BAND, DATA_DIR, GridRow, agreement, data_file_text, data_files_named,
-                                      evaluate, with_mean_gain)
+                                      evaluate, with_held_gain)
 from ves_cosim.stability_points import FZ_CAPACITY_N, control_rate_hz
 from ves_cosim.sweep import read_sweep
 
@@ -56,8 +56,8 @@ def test_with_gravity_the_heaviest_mass_weighs_less_than_the_sensors_fz_capacity
         assert m1 * 9.81 <= FZ_CAPACITY_N, m1
 
 
-def _row(predicted, kind, observed=math.nan, mass_ratio=1.0, boundary=1.0, mean_gain=math.nan):
-    return GridRow(0, mass_ratio, 10.0, 0.1, False, 100.0, predicted, math.nan, mean_gain, "ok", observed, kind,
+def _row(predicted, kind, observed=math.nan, mass_ratio=1.0, boundary=1.0, held_gain=math.nan):
+    return GridRow(0, mass_ratio, 10.0, 0.1, False, 100.0, predicted, math.nan, held_gain, "ok", observed, kind,
                    boundary)
 
 
@@ -71,9 +71,9 @@ def test_what_counts_as_observed_unstable_and_as_agreeing():
     assert _row(1.0, "growing", mass_ratio=1.2).near_boundary and not _row(1.0, "growing", mass_ratio=1.21).near_boundary
     a = agreement([_row(1.0, "growing"), _row(-1.0, "growing"), _row(0.0, "decaying"), _row(1.0, "failed")])
     assert (a.points, a.decisive, a.agreeing, len(a.disagreements), len(a.undecided)) == (4, 3, 1, 1, 1)
-    # the full loop's second model: the mean valve gain's growth rate is the prediction
-    m = agreement(with_mean_gain([_row(0.3, "decaying", mean_gain=-0.1), _row(0.3, "decaying", mean_gain=0.01)]))
-    assert (m.decisive, m.agreeing, len(m.disagreements)) == (1, 1, 0)
+    # the full loop's bracket: the worse valve gain held is the prediction
+    m = agreement(with_held_gain([_row(-0.3, "decaying", held_gain=0.1), _row(-0.3, "decaying", held_gain=-0.01)]))
+    assert (m.decisive, m.agreeing, len(m.disagreements)) == (1, 0, 1)
 
 
 def _sweep(path, out, points=None) -> list[GridRow]:
@@ -139,17 +139,15 @@ def full_loop_rows(tmp_path_factory) -> list[GridRow]:
 
 
 @pytest.mark.study
-def test_the_full_loop_grids_disagree_only_on_the_safe_side(full_loop_rows):
-    # the verdict takes the worse valve gain: where it is wrong, the run is stabler than it
+def test_the_full_loop_verdict_agrees_at_95_percent_of_the_decisive_points(full_loop_rows):
     a = agreement(full_loop_rows)
-    assert all(r.predicted > 0 and r.observed_unstable is False for r in a.disagreements), \
-        [(r.index, r.gravity, r.predicted, r.observed, r.kind) for r in a.disagreements]
+    assert a.fraction >= 0.95, (a.agreeing, a.decisive, [(r.index, r.gravity, r.predicted, r.observed, r.kind)
+                                                         for r in a.disagreements])
 
 
 @pytest.mark.study
-@pytest.mark.xfail(strict=True, raises=AssertionError,
-                   reason="the verdict agrees at 186 of 200 decisive points (93 %), every "
-                   "disagreement on the safe side: README, 'Validation grid by co-simulation'")
-def test_the_full_loop_verdict_agrees_at_95_percent_of_the_decisive_points(full_loop_rows):
-    a = agreement(full_loop_rows)
-    assert a.fraction >= 0.95, (a.agreeing, a.decisive)
+def test_the_held_valve_gain_errs_only_on_the_safe_side(full_loop_rows):
+    # the worse gain held alone is the loop of a leg moving one way: stabler runs than it says
+    a = agreement(with_held_gain(full_loop_rows))
+    assert all(r.predicted > 0 and r.observed_unstable is False for r in a.disagreements), \
+        [(r.index, r.gravity, r.predicted, r.observed, r.kind) for r in a.disagreements]

@@ -49,4 +49,4 @@ def test_a_weight_beyond_the_sensor_capacity_is_refused():
 def test_the_full_loop_point_predicts_either_side_of_the_boundary(mass_ratio, status):
     p = full_loop_point(mass_ratio)
     assert p.status == status
-    assert (p.worse.growth_per_s > 0.0) is (status == "unstable")
+    assert (p.verdict.growth_per_s > 0.0) is (status == "unstable")
