@@ -23,27 +23,13 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import master  # noqa: E402
 from master.execution import Execution  # noqa: E402
+from probe_pair import probe_pair_toml  # noqa: E402
 
-SCENARIO = """[simulation]
-stop = {stop}
-[instances.a]
-component = "probe"
-step = 0.001
-{isolate}
-[instances.b]
-component = "probe"
-step = 0.001
-[[connections]]
-from = "a.y"
-to = "b.u"
-[record]
-variables = ["a.y", "b.u_seen"]
-"""
 
 
 def wall_per_step(folder: Path, isolate: bool, seconds: float) -> tuple[float, float]:
     path = folder / f"isolate_{isolate}.toml"
-    path.write_text(SCENARIO.format(stop=seconds, isolate="isolate = true" if isolate else ""))
+    path.write_text(probe_pair_toml(seconds, isolate))
     outcome = Execution(master.load(path)).run()
     assert outcome.error is None, outcome.error
     steps = outcome.stats.steps["a"]

@@ -34,20 +34,8 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-SCENARIO = """[simulation]
-stop = {seconds}
-[instances.a]
-component = "probe"
-step = 0.001
-[instances.b]
-component = "probe"
-step = 0.001
-[[connections]]
-from = "a.y"
-to = "b.u"
-[record]
-variables = ["a.y", "b.u_seen"]
-"""
+from probe_pair import probe_pair_toml  # noqa: E402
+
 
 SWEEP = """[sweep]
 scenario = "probe.toml"
@@ -86,7 +74,7 @@ def main(argv=None) -> int:
     results = {name: [] for name in backends}
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
-        (folder / "probe.toml").write_text(SCENARIO.format(seconds=args.seconds))
+        (folder / "probe.toml").write_text(probe_pair_toml(args.seconds))
         (folder / "sweep.toml").write_text(SWEEP.format(runs=args.runs))
         for i in range(args.repeat):
             for name, options in backends.items():
