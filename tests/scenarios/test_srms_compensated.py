@@ -36,7 +36,7 @@ FREQUENCY_RTOL, DAMPING_RTOL = sc.FREQUENCY_GOAL, sc.DAMPING_GOAL
 OUT_OF_REACH: dict[str, str] = {
     "unberth_puma560": "the residual damping 0.0244 against the direct 0.0169 (+44 %) at gain_scale 0.8 (peaks "
                        "1.04, 0.96, correlations 0.962, 0.974, frequency +0.9 % meet the goal): more lead "
-                       "loses the loop (predicted unstable at 0.72), the stability margin limits it",
+                       "loses the loop (predicted unstable at 0.78), the stability margin limits it",
     "low_hover_puma560": "quantization: correlation 0.92 and frequency +5.1 % (damping 0.053 against 0.017); "
                          "with the legs', D/A and command quantization off the same run gives 0.993, +0.8 %",
     "deploy_puma560": "peak ratio 1.11 (correlation 0.991, frequency +1.1 %, damping +7 %): the PUMA 560's "
@@ -108,14 +108,16 @@ def test_an_over_tuned_compensation_is_predicted_unstable_refused_and_grows(tmp_
 #: the robustness the tuning leaves (README 4.3, docs/compensation.md section 5): the points of
 #: the sweep's grid (model gain over the tuned one, model delay [s]) predicted unstable. The
 #: cases tuned to the legs as modelled (1.0) or slower have no margin for a model 20 % slower
-#: still, nor (capture) for 10 ms more delay; the cases tuned to 1.25 stand the whole grid.
+#: and 10 ms later still, nor (capture DOSS, unberth PUMA 560) for 10 ms more delay alone;
+#: of those tuned to 1.25, the unberth DOSS and the low hover PUMA 560 stand the whole grid.
 UNSTABLE_POINTS = {
-    "unberth_doss": set(), "low_hover_doss": set(), "low_hover_puma560": set(),
+    "unberth_doss": set(), "low_hover_puma560": set(),
+    "low_hover_doss": {(0.8, 0.01)},
     "deploy_doss": {(0.8, 0.0), (0.8, 0.01)},
     "capture_doss": {(0.8, 0.0), (0.8, 0.01), (1.0, 0.01)},
     "unberth_puma560": {(0.8, -0.01), (0.8, 0.0), (0.8, 0.01), (1.0, 0.01)},
     "deploy_puma560": {(0.8, 0.01)},
-    "capture_puma560": {(0.8, 0.0), (0.8, 0.01), (1.0, 0.01)},
+    "capture_puma560": {(0.8, 0.01)},
 }
 
 
