@@ -178,3 +178,26 @@ def test_each_point_is_compared_with_its_reference_run(tmp_path):
         assert float(r["dy"]) == pytest.approx(expected, rel=1e-12), r
         ref = np.genfromtxt(out / r["folder"] / "reference" / "results.csv", delimiter=",", names=True)
         assert ref["time"][-1] == pytest.approx(stop)
+
+
+def test_a_warning_every_run_gives_is_reported_once_and_kept_in_each_record(tmp_path, capsys):
+    # the probe's deprecated alias 'step_count' (of 'steps') recorded: every point's scenario warns
+    from conftest import probe_system
+    spec = probe_system({"a": {"step": "0.001"}}, [], stop="0.05", record=("a.y", "a.step_count"))
+    (tmp_path / "probe.toml").write_text(spec.to_toml(), encoding="utf-8")
+    path = write_sweep(tmp_path, """
+        [sweep]
+        scenario = "probe.toml"
+        [[grid]]
+        key = "a.offset"
+        values = [0.0, 1.0, 2.0]
+        """)
+    assert sweep(path, tmp_path / "out", "--workers", "1") == 0
+    err = capsys.readouterr().err
+    assert "warnings: 3 run(s) warned" in err
+    (line,) = [x for x in err.splitlines() if "deprecated name" in x]
+    assert line.lstrip().startswith("3 x ") and "probe.toml" not in line, err
+    for record in records(tmp_path / "out").values():
+        assert len(record["warnings"]) == 1 and "'a.step_count' is a deprecated name" in record["warnings"][0]
+    assert sweep(path, tmp_path / "quiet", "--workers", "1", "-q") == 0
+    assert "deprecated" not in capsys.readouterr().err

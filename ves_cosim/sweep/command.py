@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import collections
+import contextlib
 import fcntl
 import os
 import sys
@@ -105,6 +106,25 @@ def plan(sweep, out: Path, fmu_dir, max_ticks: int, rerun_failed: bool = False, 
 
 
 def run(args) -> int:
+    # every point's scenario warns alike: the runs' records keep the warnings, reported once below
+    with _scenario_warnings_held(not args.verbose):
+        return _sweep(args)
+
+
+@contextlib.contextmanager
+def _scenario_warnings_held(held: bool):
+    import logging
+    log = logging.getLogger("master.scenario")
+    level = log.level
+    if held:
+        log.setLevel(logging.ERROR)
+    try:
+        yield
+    finally:
+        log.setLevel(level)
+
+
+def _sweep(args) -> int:
     from .local import Signals, SweepError, run_local
     from .spec import read_sweep
     from .summary import bracket_lines, brackets, plot, rows, write_table
@@ -160,12 +180,29 @@ def run(args) -> int:
             for r in table:
                 if r["status"] not in SUCCESS:
                     say(f"  point {r['index']} {r['status']}: {r['message']}")
+            for line in _warning_lines(records.values()):
+                say(line)
             if stop.signum:
                 from master.interrupts import EXIT_CODES
                 say(f"ves-cosim sweep: interrupted; {len(table)} of {len(pointed)} runs in the summary, "
                     "a rerun runs the rest")
                 return EXIT_CODES.get(stop.signum, 130)
         return 0 if all(s in SUCCESS for s in statuses) and len(table) == len(pointed) else 3
+
+
+def _warning_lines(records, shown: int = 3) -> list[str]:
+    """The runs' scenario warnings, each distinct one once with the number of runs it came
+    from (a sweep's points share their scenario, so a warning repeats in every run)."""
+    from .task import RECORD
+    warned = [r for r in records if r.get("warnings")]
+    if not warned:
+        return []
+    counts = collections.Counter(w for r in warned for w in r["warnings"])
+    out = [f"warnings: {len(warned)} run(s) warned (each run's {RECORD} lists its own):"]
+    out += [f"  {n} x {text}" for text, n in counts.most_common(shown)]
+    if len(counts) > shown:
+        out.append(f"  ... and {len(counts) - shown} other message(s)")
+    return out
 
 
 def _bar(total: int, initial: int, quiet: bool):

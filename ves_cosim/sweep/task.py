@@ -180,15 +180,18 @@ def _load(spec: ScenarioSpec, task: Task, folder: Path):
 
 
 def _execute(spec: ScenarioSpec, task: Task, folder: Path, expected: dict | None = None,
-             checks: dict | None = None):
+             checks: dict | None = None, warnings: list | None = None):
     """Run a scenario into ``folder``: (status, message, results or None). With ``checks``
     (a dict) the scenario's stability prediction goes into it, and into the run's manifest,
-    as ``ves-cosim run`` puts it there."""
+    as ``ves-cosim run`` puts it there; with ``warnings`` (a list) the scenario's warnings
+    (key and message, without the point's file name) are appended to it."""
     from master import api
     from master.errors import StopConditionMet, VesError
     from master.interrupts import Interrupted
     try:
         scenario = _load(spec, task, folder)
+        if warnings is not None:
+            warnings.extend(f"{w.key}: {w.message}" if w.key else w.message for w in scenario.warnings)
         if expected:
             differ = [n for n, inst in scenario.instances.items() if n in expected and inst.fmu.sha256 != expected[n]]
             if differ:
@@ -224,7 +227,9 @@ def _run(task: Task, record: dict, checks: dict):
         else:
             reference = Signals(data)
     wants = any(metric.kind == "stability" for metric in task.metrics)
-    status, message, data = _execute(task.spec, task, folder, task.fmus, checks if wants else None)
+    record["warnings"] = []
+    status, message, data = _execute(task.spec, task, folder, task.fmus, checks if wants else None,
+                                     record["warnings"])
     record.update(status=status, message=message)
     return (Signals(data) if data is not None else None), reference, notes
 

@@ -160,6 +160,8 @@ if __name__ == "__main__":      # python -m ves_cosim.sweep.worker FD PARENT_PID
     import logging
     logging.basicConfig(level=[logging.WARNING, logging.INFO, logging.DEBUG][min(int(sys.argv[3]), 2)],
                         format="%(levelname)s %(name)s: %(message)s")
+    if int(sys.argv[3]) == 0:   # a scenario's warnings go into its run's record; the sweep reports them once
+        logging.getLogger("master.scenario").setLevel(logging.ERROR)
     from master.process_exit import exit_now, install_native_hook
     install_native_hook()
     _serve(Connection(int(sys.argv[1])))
