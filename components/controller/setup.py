@@ -17,7 +17,6 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-from scipy import signal
 
 from ..stewart.servo_params import ServoParams, loop_gain_per_s
 from ..environment import GRAVITY_M_S2
@@ -28,6 +27,7 @@ from ..modal.structure import ModalSelection, ModalSource
 from ..stewart.kinematics import inverse_kinematics
 from ..stewart.mounting import load_mounting
 from . import admittance, calibration, core, emulation, force, legs
+from .emulation import _signal
 from . import lead as lead_mod
 from .gravity import GravityParams
 from .limits import ACTUATOR_MARGIN_M, derive_limits, saturation_error_counts
@@ -272,7 +272,7 @@ class _LegModel:
         den = np.ones(1)
         for f in self.servo.filters:
             if f.location == "reference":
-                den = np.polymul(den, signal.butter(f.order, f.cutoff_rad_s, analog=True)[1])
+                den = np.polymul(den, _signal().butter(f.order, f.cutoff_rad_s, analog=True)[1])
         den = den[::-1] / den[-1]            # 1 + f1 s + f2 s^2 + ...
         series = (float(den[1]) if len(den) > 1 else 0.0, float(den[2]) if len(den) > 2 else 0.0)
         if limit_m is None:
