@@ -27,7 +27,6 @@ from ..modal.structure import ModalSelection, ModalSource
 from ..stewart.kinematics import inverse_kinematics
 from ..stewart.mounting import load_mounting
 from . import admittance, calibration, core, emulation, force, legs
-from .emulation import _signal
 from . import lead as lead_mod
 from .gravity import GravityParams
 from .limits import ACTUATOR_MARGIN_M, derive_limits, saturation_error_counts
@@ -55,6 +54,13 @@ def home_leg_counts(geometry) -> np.ndarray:
     Report C.12-C.13: inverse kinematics, then LegOffset/LegScale, rounded as sent.
     """
     return legs.leg_commands(geometry, inverse_kinematics(geometry, geometry.home_pose))
+
+
+def _signal():
+    """scipy.signal, imported when the lead's filters are first designed: importing it costs
+    about a second, which loading a scenario or instantiating the FMU should not pay."""
+    from scipy import signal
+    return signal
 
 
 def controller_params(*, geometry, period_s: float, mode: str = "trajectory",
