@@ -2,9 +2,11 @@
 
     python benchmarks/bench_startup.py [--repeat 5]
 
-Each repetition starts a fresh interpreter that runs the command line's ``main(["run",
-SCENARIO, "--no-plots", "-q", "--out", DIR])`` with timers around its parts (the FMUs are
-built beforehand, once):
+Each repetition starts a fresh interpreter that runs the command line as its entry point
+does (``ves_cosim.cli.entry``: ``main(["run", SCENARIO, "--no-plots", "-q", "--out", DIR])``
+with the native exit hook in place, then the process ended through
+``master.process_exit.exit_now``, which runs the exit handlers and skips the interpreter's
+finalisation), with timers around its parts (the FMUs are built beforehand, once):
 
 - ``imports``: the interpreter's start and importing the command line (``ves_cosim.cli``,
   the master);
@@ -15,7 +17,8 @@ built beforehand, once):
 - ``instantiation``: instantiating and initializing the FMUs (``RunStats.initialization``);
 - ``stepping``: the tick loop (``RunStats.wall`` less initialization);
 - ``writing``: results, MAT file and manifest (``master.run`` less the execution);
-- ``total``: the wall time of the whole process, measured from outside.
+- ``total``: the wall time of the whole process, measured from outside (the rest: the exit
+  handlers, ``exit_now``'s flushing and the end of the process).
 
 Prints the median of each over the repetitions; ``benchmarks/run.py`` prints the same line.
 """
@@ -36,8 +39,9 @@ PARTS = ("imports", "up-to-date", "validation", "stability", "instantiation", "s
 
 
 def child(scenario: str, out: str, started: float) -> None:
-    """One timed run of the command line (in a fresh interpreter)."""
+    """One timed run of the command line (in a fresh interpreter), ended as ``ves-cosim`` ends."""
     from master import execution
+    from master.process_exit import exit_now, install_native_hook
     from ves_cosim import builders, cli
     times = {"imports": time.monotonic() - started}
     spent = {"up-to-date": 0.0, "load": 0.0, "stability": 0.0, "run": 0.0}
@@ -63,6 +67,7 @@ def child(scenario: str, out: str, started: float) -> None:
         stats.append(outcome.stats)
         return outcome
     execution.Execution.run = run_and_keep
+    install_native_hook()
     rc = cli.main(["run", scenario, "--no-plots", "-q", "--out", out])
     st = stats[0]
     times.update({"up-to-date": spent["up-to-date"], "validation": spent["load"] - spent["up-to-date"],
@@ -70,6 +75,7 @@ def child(scenario: str, out: str, started: float) -> None:
                   "stepping": st.wall - st.initialization, "writing": spent["run"] - st.wall,
                   "rc": rc, "loop": st.loop})
     print(json.dumps(times))
+    exit_now(0)
 
 
 def measure(repeat: int, log=lambda m: None) -> dict:
@@ -101,7 +107,7 @@ def measure(repeat: int, log=lambda m: None) -> dict:
 def line(m: dict) -> str:
     parts = ", ".join(f"{k} {m[k]:.3f}" for k in PARTS)
     return (f"end to end, `ves-cosim run` of the 3 s z-sine with actuators_c --no-plots: {m['total']:.3f} s "
-            f"(median; {parts}; the rest is the interpreter's exit); loop: {m['loop']}")
+            f"(median; {parts}; the rest is the process's exit); loop: {m['loop']}")
 
 
 def main(argv=None) -> int:
