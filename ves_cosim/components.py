@@ -21,7 +21,7 @@ class BuiltinComponents:
         from . import builders
         from .builders.native import NoCompiler
         try:
-            return builders.ensure_built(component, fmi, self.fmu_dir)
+            path = builders.ensure_built(component, fmi, self.fmu_dir)
         except NoCompiler as exc:
             # no silent substitution: the user chose the native FMU, so say what to do
             twin = builders.PYTHON_TWINS.get(component)
@@ -29,6 +29,8 @@ class BuiltinComponents:
             raise ComponentUnavailable(
                 f"component '{component}' is a native C FMU compiled on this machine, but {exc}: install a "
                 f"C compiler (e.g. gcc), set CC to one{instead}") from None
+        builders.share_host_modules(component, fmi, path)
+        return path
 
     def check(self, scenario) -> list:
         if not any(inst.component for inst in scenario.instances.values()):

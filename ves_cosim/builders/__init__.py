@@ -66,6 +66,16 @@ def ensure_built(component: str, fmi: str = "2.0", fmu_dir: Path | None = None) 
     return path
 
 
+def share_host_modules(component: str, fmi: str, path: Path) -> bool:
+    """Let the current FMU ``path`` of a pythonfmu component (just given by
+    :func:`ensure_built`) use this process's own ``components`` modules when instantiated
+    here (:func:`.pythonfmu.share_host_modules`); False for a native one, or when it cannot."""
+    if component in NATIVE:
+        return False
+    digest = built_hash(path)
+    return digest is not None and pythonfmu.share_host_modules(component, fmi, digest)
+
+
 def build_all(fmi_versions=("2.0",), fmu_dir: Path | None = None) -> list[Path]:
     """Build every pythonfmu component for the given FMI versions."""
     return [build(c, fmi, fmu_dir) for c in sorted(COMPONENTS) for fmi in fmi_versions]

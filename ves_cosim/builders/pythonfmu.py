@@ -7,7 +7,9 @@ An FMU built here contains (FMI 2.0 co-simulation, run by pythonfmu's native wra
   the import statements; no other subsystem, and the probe's fault injection only in the
   probe), under a name unique to this component and source version, so two FMUs (or two
   versions of one) never share a module in one Python interpreter; the package imports
-  itself only relatively, which is what makes the renaming safe;
+  itself only relatively, which is what makes the renaming safe (in the application's
+  own process an FMU that carries exactly the files of its ``components`` uses those
+  modules instead of importing the copy again: :func:`share_host_modules`);
 - ``resources/ves_<component>_<hash>.py``: the entry module pythonfmu loads
   (``slavemodule.txt``), one line importing the adapter class;
 - ``resources/pythonfmu/``: pythonfmu's Python runtime, as pythonfmu's own builder embeds it;
@@ -30,6 +32,8 @@ from __future__ import annotations
 
 import hashlib
 import importlib
+import os
+import sys
 import uuid
 from pathlib import Path
 
@@ -61,20 +65,87 @@ def source_files(component: str, root: Path = COMPONENTS_DIR) -> list[Path]:
     return closure.component_files(modules(component), root)
 
 
+#: The files of the last hash :func:`source_hash` gave per component of ``COMPONENTS_DIR``:
+#: component -> (hash, files), for :func:`share_host_modules`.
+_HASHED: dict[str, tuple[str, list[Path]]] = {}
+
+
 def source_hash(component: str, root: Path = COMPONENTS_DIR) -> str:
     """Hash of the files the FMU of ``component`` carries and of the builder that writes
     the archive and its model description; reads them, imports nothing of them."""
     h = hashlib.sha256(f"{BUILDER_VERSION}:{component}".encode())
-    for path in source_files(component, root):
+    files = source_files(component, root)
+    for path in files:
         h.update(str(path.relative_to(root).as_posix()).encode() + b"\0")
         h.update(path.read_bytes())
     for path in _BUILDER_FILES:
         h.update(path.name.encode() + b"\0" + path.read_bytes())
-    return h.hexdigest()
+    digest = h.hexdigest()
+    if root == COMPONENTS_DIR:
+        _HASHED[component] = (digest, files)
+    return digest
 
 
 def model_identifier(component: str) -> str:
     return f"ves_{component}"
+
+
+def entry_tag(component: str, fmi: str, digest: str) -> str:
+    """The FMU's entry module's name, its package's ``<tag>_lib``: unique per component, FMI
+    version and source version (``digest``), so no two versions share a module."""
+    return f"{model_identifier(component)}_{'fmi3_' if fmi == '3.0' else ''}{digest[:10]}"
+
+
+def _process_started() -> float | None:
+    """When this process started, seconds since the epoch (never later than it did), or
+    None where ``/proc`` does not say."""
+    try:
+        fields = Path("/proc/self/stat").read_text().rsplit(")", 1)[1].split()
+        boot = next(int(line.split()[1]) for line in Path("/proc/stat").read_text().splitlines()
+                    if line.startswith("btime "))
+        return boot + int(fields[19]) / os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, IndexError, StopIteration):
+        return None
+
+
+def share_host_modules(component: str, fmi: str, digest: str) -> bool:
+    """Let the FMU of ``component`` (FMI ``fmi``) built from the sources that hash to
+    ``digest`` (what they hash to now: the caller has just compared it, as ``ensure_built``
+    does) use this process's own ``components`` modules when it is instantiated in this
+    process, instead of importing the copy it carries a second time.
+
+    Its entry module imports the adapter and the adapter helpers as ``<tag>_lib.<module>``
+    (:func:`_entry_module`); those names and their packages are bound in ``sys.modules``
+    to this process's modules of the same names under ``components`` (imported now if they
+    are not yet). That is sound only if those modules are of exactly the files the FMU
+    carries: the package must be the one the builder reads (``COMPONENTS_DIR``) and no file
+    the FMU carries may have been modified since this process started (a module imported
+    before an edit would be stale). Otherwise, or where the process's start is unknown,
+    nothing is bound and the FMU imports its own copy, as an instance hosted in a process
+    of its own (``isolate``) and any other process loading the FMU do. Returns whether the
+    names are bound."""
+    if component not in COMPONENTS:
+        return False
+    lib = f"{entry_tag(component, fmi, digest)}_lib"
+    import components
+    if lib in sys.modules:
+        return sys.modules[lib] is components
+    if Path(components.__file__).resolve().parent != COMPONENTS_DIR.resolve():
+        return False
+    hashed, files = _HASHED.get(component, (None, None))
+    started = _process_started()
+    if started is None or any(f.stat().st_mtime >= started
+                              for f in (files if hashed == digest else source_files(component))):
+        return False
+    modules = {}
+    for name in (COMPONENTS[component][0], "fmu_adapter"):
+        parts = name.split(".")
+        for i in range(1, len(parts) + 1):
+            sub = ".".join(parts[:i])
+            modules[f"{lib}.{sub}"] = importlib.import_module(f"components.{sub}")
+    sys.modules.update(modules)
+    sys.modules[lib] = components
+    return True
 
 
 def adapter_class(component: str):
@@ -94,8 +165,7 @@ def build_component(component: str, fmi: str, path: Path) -> Path:
     from .model_description import model_description_xml, model_description_xml3
     cls = adapter_class(component)
     digest = source_hash(component)
-    # unique per component, FMI version and source version: no two FMUs share a module
-    tag = f"{model_identifier(component)}_{'fmi3_' if fmi == '3.0' else ''}{digest[:10]}"
+    tag = entry_tag(component, fmi, digest)
     guid = str(uuid.uuid5(_GUID_NAMESPACE, f"{component}:{fmi}:{digest}"))
     write_xml = model_description_xml if fmi == "2.0" else model_description_xml3
     xml = write_xml(cls, model_identifier(component), guid, component)
