@@ -21,6 +21,13 @@ specification; nothing edits scenario text.
 """
 from __future__ import annotations
 
-from .spec import SweepFile, read_sweep
-
 __all__ = ["SweepFile", "read_sweep"]
+
+
+def __getattr__(name: str):
+    """``SweepFile`` and ``read_sweep`` from :mod:`.spec`, imported on first use: the command
+    line imports :mod:`.command` to declare ``ves-cosim sweep`` for every command it runs."""
+    if name in __all__:
+        from . import spec
+        return getattr(spec, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
