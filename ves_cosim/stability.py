@@ -29,18 +29,20 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
-from threadpoolctl import threadpool_limits
 
-from components.stability.ves_loop import DIRECTIONS, LoopModel, LoopParameters, NotLinearisable
-
+# The loop's model, the robot's and the sensor's parameters and the thread limits are
+# imported where a loop is predicted: a scenario without a controller in admittance mode,
+# "not applicable", needs none of them (``run`` asks before every run).
 from components.actuators.core import ActuatorParams
 from components.controller.core import ControllerParams
-from components.robot.core import RobotParams
-from components.sensor.core import SensorParams
 
 from .parameters import component_parameters, instance_parameters  # noqa: F401 (component_parameters re-exported)
+
+if TYPE_CHECKING:
+    from components.stability.ves_loop import LoopModel, LoopParameters
 
 __all__ = ["EXIT_UNSTABLE", "EXIT_CANNOT_PREDICT", "SAMPLES", "CannotPredict", "Prediction", "DirectionResult",
            "component_parameters", "loop_parameters", "predict", "predict_loop"]
@@ -120,15 +122,19 @@ def loop_parameters(scenario) -> tuple[LoopParameters, dict]:
     """
     try:
         typed = {n: instance_parameters(scenario, n) for n in scenario.instances}
-    except NotLinearisable as exc:
-        raise CannotPredict(str(exc)) from exc
     except (ValueError, TypeError, KeyError, OSError) as exc:
+        from components.stability.ves_loop import NotLinearisable
+        if isinstance(exc, NotLinearisable):
+            raise CannotPredict(str(exc)) from exc
         # the FMU refuses such values at initialization with its own message; the prediction
         # only says it could not build the loop
         raise CannotPredict(f"the loop's parameters cannot be built: {exc}") from exc
     controllers = [n for n, p in typed.items() if isinstance(p, ControllerParams) and p.mode == "admittance"]
     if not controllers:
         raise _NotApplicable("no controller in admittance mode: the scenario emulates nothing")
+    from components.robot.core import RobotParams
+    from components.sensor.core import SensorParams
+    from components.stability.ves_loop import LoopParameters
     if len(controllers) > 1:
         raise CannotPredict(f"{len(controllers)} controllers in admittance mode ({', '.join(controllers)}); "
                             "the model has one loop")
@@ -286,12 +292,14 @@ def _mass_ratio(model: LoopModel, terms: dict, t: float) -> float:
 def predict_loop(params: LoopParameters, start: float = 0.0, stop: float = 0.0, samples: int = SAMPLES,
                  instances: dict | None = None) -> Prediction:
     """The verdict for a loop's parameter objects over the robot's motion in [start, stop]."""
+    from threadpoolctl import threadpool_limits
     # dense eigenvalue problems of ~150 states: BLAS threads only hand work back and forth
     with threadpool_limits(1):
         return _predict_loop(params, start, stop, samples, instances)
 
 
 def _predict_loop(params, start, stop, samples, instances) -> Prediction:
+    from components.stability.ves_loop import DIRECTIONS, LoopModel
     t0 = time.perf_counter()
     model = LoopModel(params)
     times = _instants(params, start, stop, samples)
@@ -336,6 +344,7 @@ def predict(scenario, samples: int = SAMPLES) -> Prediction:
         return Prediction("not applicable", str(exc), wall_s=time.perf_counter() - t0)
     except CannotPredict as exc:
         return Prediction("cannot predict", str(exc), wall_s=time.perf_counter() - t0)
+    from components.stability.ves_loop import NotLinearisable
     try:
         p = predict_loop(params, float(scenario.start), float(scenario.stop), samples, names)
     except (NotLinearisable, ValueError, np.linalg.LinAlgError) as exc:
