@@ -49,22 +49,27 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from components.actuators.core import ActuatorParams
 from components.controller.core import ControllerParams
 from components.controller.emulation import plates_rigid_body
-from components.manipulator import trajectory as tr
 from components.manipulator.model import RobotModel, mass_properties
 from components.modal.structure import RULE_MODES, ModalSelection  # noqa: F401 (RULE_MODES: part of the API)
 from components.rigid_body import spatial_inertia
-from components.robot.core import RobotParams
-from components.stability.leg_loop import DIRECTIONS, bandwidth_hz, leg_loop
 from components.stewart.mounting import Mounting, load_mounting
 from components.stewart.servo_params import ServoParams
 
 from .parameters import instance_parameters
+
+if TYPE_CHECKING:
+    from components.manipulator.trajectory import JointTrajectory
+
+# The robot's parameters, its trajectories and the leg loops' linear model are imported
+# where a controller emulates a structure: the rule is checked at every load of a scenario
+# with built-in components, most of which emulate nothing.
 
 #: Samples per period of a mode the sampled loop needs (appendix E; README: f/F = 25).
 SAMPLING_RATIO = 25.0
@@ -76,6 +81,7 @@ SAMPLES = 101
 def leg_bandwidth_hz(servo: ServoParams) -> float:
     """The legs' bandwidth the rule takes: the lower of the extending and retracting -3 dB
     frequencies of the linear leg loop of ``servo`` (its Kp, valve gains and filters)."""
+    from components.stability.leg_loop import DIRECTIONS, bandwidth_hz, leg_loop
     return min(bandwidth_hz(leg_loop(servo, d)) for d in DIRECTIONS)
 
 
@@ -92,7 +98,7 @@ class EmulationCase:
 
     structure: ModalSelection
     robot_model: RobotModel
-    trajectory: tr.JointTrajectory
+    trajectory: JointTrajectory
     t_end_s: float
     control_rate_hz: float
     servo: ServoParams
@@ -148,6 +154,7 @@ def verdict(case: EmulationCase, modes: int | None = None, max_frequency_hz: flo
     """The rule (module docstring) for ``case``: E.20 for the modes ``case.structure`` asks
     for, or, given ``modes`` and ``max_frequency_hz``, for those (``max_frequency_hz`` None:
     the rule's frequency limit), with M1 of what the controller feeds back."""
+    from components.manipulator import trajectory as tr
     source = case.structure.source
     data = source.load()
     limit = case.frequency_limit_hz
@@ -200,6 +207,7 @@ def scenario_cases(scenario, typed: dict | None = None) -> dict[str, EmulationCa
     for name, params in typed.items():
         if not (isinstance(params, ControllerParams) and params.mode == "admittance" and params.emulated):
             continue
+        from components.robot.core import RobotParams
         near = [typed[other] for other in _connected(scenario, name)]
         robot = next((p for p in near if isinstance(p, RobotParams)), None)
         if robot is None:
