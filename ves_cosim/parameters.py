@@ -16,12 +16,25 @@ def is_builtin(instance) -> bool:
     return instance.component is not None and TWINS.get(instance.component, instance.component) in COMPONENTS
 
 
+#: The typed parameters built for the last scenario asked about: [scenario, {name: params}].
+#: Loading a scenario asks for them three times (the checks, the emulation rule's modes,
+#: its warnings) and ``run``'s stability prediction once more; a scenario never changes once
+#: built (master.scenario.Scenario), and the parameter objects are frozen. A refusal is not
+#: kept: it is raised anew each time.
+_LAST: list = [None, {}]
+
+
 def instance_parameters(scenario, name: str):
     """The typed parameters of instance ``name`` (its core's), or None for another tool's FMU."""
     inst = scenario.instances[name]
     if not is_builtin(inst):
         return None
-    return parameters_of(inst.component, dict(scenario.values_to_set(name)), float(inst.step))
+    if _LAST[0] is not scenario:
+        _LAST[:] = [scenario, {}]
+    built = _LAST[1]
+    if name not in built:
+        built[name] = parameters_of(inst.component, dict(scenario.values_to_set(name)), float(inst.step))
+    return built[name]
 
 
 def component_parameters(component: str, values: dict, period_s: float):
