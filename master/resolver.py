@@ -28,7 +28,6 @@ arguments; with none registered, a scenario naming a built-in component is refus
 from __future__ import annotations
 
 import logging
-from importlib.metadata import entry_points
 from pathlib import Path
 from typing import Protocol, runtime_checkable
 
@@ -51,6 +50,7 @@ class ComponentResolver(Protocol):
 def default_resolver() -> ComponentResolver | None:
     """The registered resolver (the first by entry-point name), or None if none is
     registered or it cannot be imported."""
+    from importlib.metadata import entry_points   # only when the caller gives no resolver
     for ep in sorted(entry_points(group=ENTRY_POINT_GROUP), key=lambda e: e.name):
         try:
             return ep.load()()

@@ -8,7 +8,6 @@ import json
 import os
 import platform
 import sys
-from importlib import metadata
 from pathlib import Path
 
 import numpy as np
@@ -27,6 +26,7 @@ def _installed_versions() -> tuple[tuple[str, str], ...]:
     # read once per process: each lookup parses a distribution's metadata (some 6 ms),
     # twice per run for eight packages, and the installed versions do not change under
     # a running process in any way a manifest could follow
+    from importlib import metadata     # here: commands that write no manifest need none of it
     versions = {"python": sys.version.split()[0]}
     for p in _PACKAGES:
         try:
