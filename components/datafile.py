@@ -24,11 +24,11 @@ class DataFileError(ValueError):
         super().__init__(f"{self.path}: invalid {what} ({len(self.problems)} problem(s)):\n{lines}")
 
 
-def read_toml(path, what: str = "data file") -> dict:
-    """Parse a TOML file, or raise ``DataFileError`` naming it."""
+def read_toml(path, what: str = "data file", text: str | None = None) -> dict:
+    """Parse a TOML file (``text``: its text, read before), or raise ``DataFileError`` naming it."""
     path = Path(path)
     try:
-        return tomllib.loads(path.read_text(encoding="utf-8"))
+        return tomllib.loads(path.read_text(encoding="utf-8") if text is None else text)
     except FileNotFoundError:
         raise DataFileError(path, ["file not found"], what) from None
     except OSError as exc:          # a folder, no permission, ...

@@ -297,7 +297,7 @@ def is_modal_data_file(path) -> bool:
 
 
 def load_modal_data(path, n_modes: int | None = None,
-                    mass_tolerance: float = MASS_TOLERANCE) -> ModalData:
+                    mass_tolerance: float = MASS_TOLERANCE, text: str | None = None) -> ModalData:
     """Read and validate a modal data file.
 
     Parameters
@@ -307,6 +307,8 @@ def load_modal_data(path, n_modes: int | None = None,
         Keep only the first ``n_modes`` modes (all if None).
     mass_tolerance : float
         Largest |Phi_full^T M Phi_full - I| accepted when the file has a [full_model].
+    text : str, optional
+        The file's text, read before (the file is then not read again).
 
     Returns
     -------
@@ -321,7 +323,7 @@ def load_modal_data(path, n_modes: int | None = None,
         message names the file and lists every problem with its field.
     """
     path = Path(path)
-    data = read_toml(path, _WHAT)
+    data = read_toml(path, _WHAT, text)
     rd = Reader(data, path, _WHAT)
     rd.unknown_keys(data, _TOP, "")
     rd.string(data, "format", "format", choices=(FORMAT,))

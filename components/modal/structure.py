@@ -15,6 +15,7 @@ Both the SRMS plant and the controller's admittance take the same four parameter
 """
 from __future__ import annotations
 
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -91,7 +92,32 @@ class ModalSelection:
         return self.source.selected(self.modes, self.max_frequency_hz, limit)
 
 
-#: The built-in configurations, read at import: inside an FMU the package's folder may be
-#: gone by the time a later instance asks for them (a master that extracts each
-#: simulation's FMUs into a folder of its own and removes it, docs/CONVENTIONS.md).
-BUILT_IN: dict[str, ModalData] = {name: load_modal_data(configuration_file(name)) for name in CONFIGURATIONS}
+class _BuiltIn(Mapping):
+    """The built-in configurations' modal data by name. Their files are read at import:
+    inside an FMU the package's folder may be gone by the time a later instance asks for
+    them (a master that extracts each simulation's FMUs into a folder of its own and
+    removes it, docs/CONVENTIONS.md); each is parsed and checked when first asked for (a
+    component that emulates or simulates no structure never pays for the four)."""
+
+    def __init__(self, names):
+        self._text = {name: configuration_file(name).read_text(encoding="utf-8") for name in names}
+        self._data: dict[str, ModalData] = {}
+
+    def __getitem__(self, name: str) -> ModalData:
+        text = self._text[name]                 # KeyError for a name not built in
+        if name not in self._data:
+            self._data[name] = load_modal_data(configuration_file(name), text=text)
+        return self._data[name]
+
+    def __contains__(self, name) -> bool:
+        return name in self._text
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._text)
+
+    def __len__(self) -> int:
+        return len(self._text)
+
+
+#: The built-in configurations (:class:`_BuiltIn`: read at import, parsed on first use).
+BUILT_IN: Mapping[str, ModalData] = _BuiltIn(CONFIGURATIONS)
