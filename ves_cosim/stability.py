@@ -35,19 +35,20 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
-from threadpoolctl import threadpool_limits
 
-from components.stability.leg_loop import ANALYSES, DIRECTIONS, SWITCHING, loop_gain_per_s
-from components.stability.ves_loop import LoopModel, LoopParameters, NotLinearisable
-
+# The loop's model, the robot's and the sensor's parameters and the thread limits are
+# imported where a loop is predicted: a scenario without a controller in admittance mode,
+# "not applicable", needs none of them (``run`` asks before every run).
 from components.actuators.core import ActuatorParams
 from components.controller.core import ControllerParams
-from components.robot.core import RobotParams
-from components.sensor.core import SensorParams
 
 from .parameters import component_parameters, instance_parameters  # noqa: F401 (component_parameters re-exported)
+
+if TYPE_CHECKING:
+    from components.stability.ves_loop import LoopModel, LoopParameters
 
 __all__ = ["EXIT_UNSTABLE", "EXIT_CANNOT_PREDICT", "SAMPLES", "CannotPredict", "Prediction", "DirectionResult",
            "component_parameters", "loop_parameters", "predict", "predict_loop"]
@@ -127,15 +128,19 @@ def loop_parameters(scenario) -> tuple[LoopParameters, dict]:
     """
     try:
         typed = {n: instance_parameters(scenario, n) for n in scenario.instances}
-    except NotLinearisable as exc:
-        raise CannotPredict(str(exc)) from exc
     except (ValueError, TypeError, KeyError, OSError) as exc:
+        from components.stability.ves_loop import NotLinearisable
+        if isinstance(exc, NotLinearisable):
+            raise CannotPredict(str(exc)) from exc
         # the FMU refuses such values at initialization with its own message; the prediction
         # only says it could not build the loop
         raise CannotPredict(f"the loop's parameters cannot be built: {exc}") from exc
     controllers = [n for n, p in typed.items() if isinstance(p, ControllerParams) and p.mode == "admittance"]
     if not controllers:
         raise _NotApplicable("no controller in admittance mode: the scenario emulates nothing")
+    from components.robot.core import RobotParams
+    from components.sensor.core import SensorParams
+    from components.stability.ves_loop import LoopParameters
     if len(controllers) > 1:
         raise CannotPredict(f"{len(controllers)} controllers in admittance mode ({', '.join(controllers)}); "
                             "the model has one loop")
@@ -203,11 +208,13 @@ class Prediction:
     @property
     def verdict(self) -> DirectionResult | None:
         """The switching valve's least stable mode: what the status says."""
+        from components.stability.leg_loop import SWITCHING
         return next((d for d in self.directions if d.direction == SWITCHING), None)
 
     @property
     def held(self) -> DirectionResult | None:
         """The worse of the two gains held alone (a leg moving one way for long)."""
+        from components.stability.leg_loop import DIRECTIONS
         held = [d for d in self.directions if d.direction in DIRECTIONS]
         return max(held, key=lambda d: d.growth_per_s) if held else None
 
@@ -240,6 +247,7 @@ class Prediction:
         out = [f"loop: controller '{i['controller']}' -> actuators '{i['actuators']}' -> robot '{i['robot']}' "
                f"-> sensor '{i['sensor']}'; linearised at rest at home, quantization off, period "
                f"{self.period_s * 1e3:.4g} ms"]
+        from components.stability.leg_loop import SWITCHING
         for d in self.directions:
             label = "switching" if d.direction == SWITCHING else f"{d.direction} held"
             out.append(f"  valve gain {label:14s} (K_L {d.gain_per_s:.3g} 1/s): least stable mode "
@@ -315,11 +323,14 @@ def predict_loop(params: LoopParameters, start: float = 0.0, stop: float = 0.0, 
                  instances: dict | None = None) -> Prediction:
     """The verdict for a loop's parameter objects over the robot's motion in [start, stop]."""
     # dense eigenvalue problems of ~150 states: BLAS threads only hand work back and forth
+    from threadpoolctl import threadpool_limits
     with threadpool_limits(1):
         return _predict_loop(params, start, stop, samples, instances)
 
 
 def _predict_loop(params, start, stop, samples, instances) -> Prediction:
+    from components.stability.leg_loop import ANALYSES, SWITCHING, loop_gain_per_s
+    from components.stability.ves_loop import LoopModel
     t0 = time.perf_counter()
     model = LoopModel(params)
     times = _instants(params, start, stop, samples)
@@ -356,6 +367,7 @@ def predict(scenario, samples: int = SAMPLES) -> Prediction:
         return Prediction("not applicable", str(exc), wall_s=time.perf_counter() - t0)
     except CannotPredict as exc:
         return Prediction("cannot predict", str(exc), wall_s=time.perf_counter() - t0)
+    from components.stability.ves_loop import NotLinearisable
     try:
         p = predict_loop(params, float(scenario.start), float(scenario.stop), samples, names)
     except (NotLinearisable, ValueError, np.linalg.LinAlgError) as exc:

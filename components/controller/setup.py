@@ -17,7 +17,6 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-from scipy import signal
 
 from ..stewart.servo_params import ServoParams, loop_gain_per_s
 from ..environment import GRAVITY_M_S2
@@ -55,6 +54,13 @@ def home_leg_counts(geometry) -> np.ndarray:
     Report C.12-C.13: inverse kinematics, then LegOffset/LegScale, rounded as sent.
     """
     return legs.leg_commands(geometry, inverse_kinematics(geometry, geometry.home_pose))
+
+
+def _signal():
+    """scipy.signal, imported when the lead's filters are first designed: importing it costs
+    about a second, which loading a scenario or instantiating the FMU should not pay."""
+    from scipy import signal
+    return signal
 
 
 def controller_params(*, geometry, period_s: float, mode: str = "trajectory",
@@ -272,7 +278,7 @@ class _LegModel:
         den = np.ones(1)
         for f in self.servo.filters:
             if f.location == "reference":
-                den = np.polymul(den, signal.butter(f.order, f.cutoff_rad_s, analog=True)[1])
+                den = np.polymul(den, _signal().butter(f.order, f.cutoff_rad_s, analog=True)[1])
         den = den[::-1] / den[-1]            # 1 + f1 s + f2 s^2 + ...
         series = (float(den[1]) if len(den) > 1 else 0.0, float(den[2]) if len(den) > 2 else 0.0)
         if limit_m is None:
