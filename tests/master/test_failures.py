@@ -104,3 +104,18 @@ step = "0.01"
     with pytest.raises(SimulationError) as info:
         master.simulate(write_scenario(text))
     assert info.value.instance == "b" and "probe failure requested at step 2" in str(info.value)
+
+
+def test_a_reader_that_stops_reading_ends_the_command_without_a_traceback():
+    # `ves-cosim describe --all | head -0`: the pipe closed before the output is written
+    import os
+    import subprocess
+    import sys
+    from conftest import ROOT
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
+    child = subprocess.Popen([sys.executable, "-m", "ves_cosim.cli", "describe", "--all"], stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, env=env)
+    child.stdout.close()
+    err = child.stderr.read().decode()
+    assert child.wait(timeout=60) == 1
+    assert "Traceback" not in err and "BrokenPipe" not in err, err
