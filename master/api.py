@@ -64,7 +64,9 @@ def default_out_dir(scenario: Scenario) -> Path:
     return scenario.default_output_folder
 
 
-def _status(outcome: RunOutcome) -> tuple[str, str]:
+def run_status(outcome: RunOutcome) -> tuple[str, str]:
+    """(status, message) of a finished run as the manifest gives them: ``ok``,
+    ``terminated``, ``stopped``, ``interrupted`` or ``failed``."""
     error = outcome.error
     if error is None and outcome.terminated is not None:
         return "terminated", terminated_message(outcome)
@@ -150,7 +152,7 @@ class _Files:
         order = {n: i for i, n in enumerate(self._ours())}
         self.files = sorted((n for n in self.folder.written if n != "manifest.json"),
                             key=lambda n: order.get(n, len(order))) + ["manifest.json"]
-        status, message = _status(outcome)
+        status, message = run_status(outcome)
         if problems and not isinstance(outcome.error, WriteError):
             message += " (" + "; ".join(problems) + ")"
         write_manifest(self.folder, manifest(self.scenario, status, message, self.files, outcome, self.checks))
@@ -219,4 +221,4 @@ def run(scenario: "str | Path | ScenarioSpec | Scenario", out_dir: str | Path | 
     return result
 
 
-__all__ = ["load", "simulate", "run", "RunResult", "SimulationError", "StopConditionMet"]
+__all__ = ["load", "simulate", "run", "run_status", "RunResult", "SimulationError", "StopConditionMet"]

@@ -349,7 +349,7 @@ class ProxyPort(Port):
             self.values = list(values)
 
 
-def _tie_to(master_pid: int) -> None:
+def tie_to_master(master_pid: int) -> None:
     """End this host when its master ends, whatever it is doing: the kernel kills it
     (Linux's PR_SET_PDEATHSIG), or, elsewhere, a thread that sees the parent change."""
     try:
@@ -368,5 +368,5 @@ def _tie_to(master_pid: int) -> None:
 
 
 if __name__ == "__main__":      # the child: python -m master.proxy FD FMU NAME LEVEL MASTER_PID
-    _tie_to(int(sys.argv[5]))
+    tie_to_master(int(sys.argv[5]))
     _serve(Connection(int(sys.argv[1])), sys.argv[2], sys.argv[3], int(sys.argv[4]))

@@ -209,7 +209,7 @@ def _execute(spec: ScenarioSpec, task: Task, folder: Path, expected: dict | None
         return "interrupted", str(exc), None
     except VesError as exc:     # a failed run, a refused scenario, a write error
         return "failed", str(exc), None
-    status, message = api._status(result.outcome)
+    status, message = api.run_status(result.outcome)
     return status, message, result.results
 
 

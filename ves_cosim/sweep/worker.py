@@ -151,8 +151,8 @@ def _stop(signum, frame):
 
 
 if __name__ == "__main__":      # python -m ves_cosim.sweep.worker FD PARENT_PID VERBOSE
-    from master.proxy import _tie_to
-    _tie_to(int(sys.argv[2]))
+    from master.proxy import tie_to_master
+    tie_to_master(int(sys.argv[2]))
     # between runs a signal only marks the next run as not to start; during a run the
     # master's own handlers take over (master/interrupts.py) and end it as interrupted
     signal.signal(signal.SIGINT, _stop)
