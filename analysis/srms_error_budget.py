@@ -2,7 +2,7 @@
 split by cause, each cause switched off in turn, everything else as in the scenario.
 
     python analysis/srms_error_budget.py [--cases unberth_puma560 unberth_doss] [--jobs 2]
-                                         [--no-plates-table] [--keep DIR]
+                                         [--variant compensated] [--no-plates-table] [--keep DIR]
 
 For each budget case (default: the PUMA 560 and the DOSS on the unberth configuration) the
 VES scenario ``scenarios/srms_<case>_ves.toml`` runs as committed (the baseline) and once per
@@ -45,7 +45,21 @@ folder):
 10. ``robot``: not a cause but the fidelity gain, ``compensate.robot = true``: the controller
    carries the robot's rigid-body inertia in the admittance's augmented modal mass instead
    of feeding it back through the delayed, filtered measured wrench (its share is the part
-   of the baseline difference it removes).
+   of the baseline difference it removes);
+11. ``uncompensated``: only with ``--variant compensated``, where 10 is already on: the
+   legs' lag compensation off (``compensate.robot``, ``compensate.lead`` and
+   ``compensate.predict`` false, docs/compensation.md, and the legs' model back at their
+   own gains, which the plates' compensation reads too): the as-built controller, run as long
+   as the compensated scenario; like 8 it switches a cause *on*, so the row reports what the
+   compensation removes, (RMS without - baseline) / baseline.
+
+**Scenario variants** (``--variant NAME``, as ``ves-cosim srms-compare --variant``): the
+budget of ``scenarios/srms_<case>_ves_<NAME>.toml`` instead of the committed as-built
+scenarios, e.g. ``compensated`` (the legs' lag compensated, 35 s runs): the same causes
+switched off in the same way, the direct simulations as long as the VES run and on the
+variant's modes (the compensated DOSS keeps 3 where the as-built keeps 2). A cause the
+variant's scenario already has off (the compensated PUMA 560 cases run without sensor noise)
+is not run; its row says so.
 
 Native twins: the scenarios run the actuators and the robot on their C twins (the Python FMUs'
 results, tests/native); a run with the sensor's noise off (``noise``, ``all``) runs the sensor
@@ -103,7 +117,12 @@ VARIANTS = {
     "actuators_no_plates": "3'. actuator dynamics, with no plates",
     "all_no_plates": "9'. all of 1-5 and 7, with no plates",
     "robot": "10. gain: the robot carried in the admittance's modal mass (compensate.robot = true)",
+    "uncompensated": "11. the legs' lag compensation (compensate.robot, .lead, .predict = false; what it removes)",
 }
+#: the variants that switch a cause on: their share is what switching it off removes
+SWITCHED_ON = ("plates", "uncompensated")
+#: the compensations of docs/compensation.md, which ``uncompensated`` switches off
+LAG_COMPENSATIONS = ("compensate.robot", "compensate.lead", "compensate.predict")
 SINGLE = ("filter", "delay", "actuators", "quantization", "noise", "gravity")
 
 
@@ -196,6 +215,12 @@ def overrides(spec, variant: str, folder: Path) -> dict:
         o |= _parameter(spec, "controller", "compensate.plates", False, old=True)
     elif variant == "robot":
         o |= _parameter(spec, "controller", "compensate.robot", True)
+    elif variant == "uncompensated":
+        for key in LAG_COMPENSATIONS:
+            o |= _parameter(spec, "controller", key, False, old=True)
+        # the plates' compensation reads the same model of the legs: back at the legs' own
+        # gains it is the as-built controller's (the mode rule, -1, then settles its modes)
+        o |= _parameter(spec, "controller", "compensate.leg_model.gain_scale", 1.0)
     elif variant == "all":
         for v in SINGLE:
             o |= overrides(spec.with_overrides(o), v, folder)
@@ -224,21 +249,35 @@ def native_sensor_when_quiet(spec, changes: dict) -> dict:
     return changes
 
 
-def scenario_spec(case: str):
-    """The committed VES scenario of ``case`` as a specification."""
+def scenario_spec(case: str, ves_variant: str = ""):
+    """The committed VES scenario of ``case`` (``ves_variant``: ``srms_<case>_ves_<ves_variant>.toml``,
+    :func:`ves_cosim.srms_comparison.ves_path`) as a specification."""
     from master.spec import ScenarioSpec
-    return ScenarioSpec.from_file(SCENARIO_DIR / f"srms_{case}_ves.toml")
+    return ScenarioSpec.from_file(sc.ves_path(case, SCENARIO_DIR, ves_variant))
 
 
-def variant(case: str, variant_name: str, folder: Path):
+class CauseAlreadyOff(AssertionError):
+    """A variant that would change nothing: the scenario has its cause off already."""
+
+
+def variant(case: str, variant_name: str, folder: Path, ves_variant: str = ""):
     """The variant's specification (in memory; its data files, if any, in ``folder``),
     without the plots (simulate draws none)."""
-    base = scenario_spec(case)
+    base = scenario_spec(case, ves_variant)
     changes = overrides(base, variant_name, folder)
     if variant_name != "baseline" and base.with_overrides(changes) == base:
-        raise AssertionError(f"variant {variant_name!r} changed nothing")
+        raise CauseAlreadyOff(f"variant {variant_name!r} changed nothing in {base.name}")
     changes = native_sensor_when_quiet(base, changes)
-    return base.with_overrides({**changes, "plots": None}, name=f"srms_{case}_ves__{variant_name}")
+    suffix = f"_{ves_variant}" if ves_variant else ""
+    return base.with_overrides({**changes, "plots": None}, name=f"srms_{case}_ves{suffix}__{variant_name}")
+
+
+def variants_for(ves_variant: str = "") -> list[str]:
+    """The budget's variants of a scenario variant: all of :data:`VARIANTS` but the one that
+    the variant's scenario has on by construction (``robot`` in the compensated ones) or that
+    needs it on (``uncompensated`` only where the compensation is on)."""
+    leave_out = "robot" if ves_variant == "compensated" else "uncompensated"
+    return [v for v in VARIANTS if v != leave_out]
 
 
 # -- runs ---------------------------------------------------------------------------------
@@ -257,28 +296,32 @@ def run_ves(spec) -> dict:
     return {"time": np.asarray(r["time"]), "cmd": cmd, "act": act, "seconds": time.process_time() - t0}
 
 
-def run_direct(case: str, all_modes: bool) -> dict:
-    """The direct simulation (loop of cores, 1/2900 s) on the VES's modes or on all modes."""
+def run_direct(case: str, all_modes: bool, ves_variant: str = "", t_end_s: float = sc.T_END_S) -> dict:
+    """The direct simulation (loop of cores, 1/2900 s) to ``t_end_s`` on the VES's modes (those
+    of the ``ves_variant`` scenario) or on all modes."""
     from components.srms import direct, plant
     from components.modal.structure import BUILT_IN
     t0 = time.process_time()
     configuration, robot = sc._split(case)
     data = BUILT_IN[configuration]
-    n = len(data.omega_rad_s) if all_modes else sc.ves_modes(case)
+    n = len(data.omega_rad_s) if all_modes else sc.ves_modes(case, ves_variant)
     data = data.truncated(n)
     params = plant.PlantParams(data.omega_rad_s, data.damping_ratio, data.phi)
     model, traj = sc.sweep(robot)
-    d = direct.simulate(params, model, traj, sc.T_END_S, 1 / 2900, sample_every=int(round(sc.SAMPLE_S * 2900)))
+    d = direct.simulate(params, model, traj, t_end_s, 1 / 2900, sample_every=int(round(sc.SAMPLE_S * 2900)))
     return {"time": d.time, "pose": d.pose - d.pose[0], "n": n, "seconds": time.process_time() - t0}
 
 
 def _call(job):
     kind, args = job
+    if kind == "already off":
+        return {"already_off": args[0], "seconds": 0.0}
     return run_ves(*args) if kind == "ves" else run_direct(*args)
 
 
 def run_all(jobs: dict, workers: int) -> dict:
-    """``jobs``: key -> ("ves", (path,)) or ("direct", (case, all_modes)); results by key."""
+    """``jobs``: key -> ("ves", (spec,)), ("direct", (case, all_modes, ves_variant, t_end_s)) or
+    ("already off", (why,)) (nothing runs); results by key."""
     keys = list(jobs)
     if workers <= 1:
         return {k: _call(jobs[k]) for k in keys}
@@ -330,8 +373,11 @@ def budget(case: str, results: dict) -> list[tuple[str, Figures, tuple]]:
     base = ves_figures(case, results[(case, "baseline")], direct)
     rows = [("baseline", base, (math.nan, math.nan))]
     for v in ("filter", "delay", "actuators", "actuators_no_plates", "quantization", "noise", "modes", "gravity",
-              "plates", "no_plates", "all", "all_no_plates", "robot"):
+              "plates", "no_plates", "all", "all_no_plates", "robot", "uncompensated"):
         if (case, "direct_all" if v == "modes" else v) not in results:
+            continue
+        if "already_off" in results[(case, v)]:
+            rows.append((v, None, (math.nan, math.nan)))
             continue
         if v == "modes":
             full = results[(case, "direct_all")]
@@ -341,7 +387,7 @@ def budget(case: str, results: dict) -> list[tuple[str, Figures, tuple]]:
             rows.append((v, f, tuple(x / b for x, b in zip(f.rms, base.rms))))
             continue
         f = ves_figures(case, results[(case, v)], direct)
-        rows.append((v, f, share(base, f, -1.0 if v == "plates" else 1.0)))
+        rows.append((v, f, share(base, f, -1.0 if v in SWITCHED_ON else 1.0)))
     return rows
 
 
@@ -360,9 +406,12 @@ def budget_table(case: str, rows) -> str:
              "|---|---|---|---|---|---|---|"]
     for v, f, s in rows:
         label = VARIANTS[v]
+        if f is None:
+            lines.append(f"| {label} | (already off in the scenario: not run) | | | | | |")
+            continue
         if v == "modes":
             cells = f"{_pct(s[0])}, {_pct(s[1])} of baseline"
-        elif v == "plates":
+        elif v in SWITCHED_ON:
             cells = f"+{_pct(s[0])}, +{_pct(s[1])} (removed)" if np.all(np.isfinite(s)) else "—"
         elif v == "baseline":
             cells = ""
@@ -394,27 +443,37 @@ def plates_table(cases: list[str], results: dict) -> str:
     return "\n".join(lines)
 
 
-def jobs_for(budget_cases, plate_cases, folder: Path, variants=None) -> dict:
+def jobs_for(budget_cases, plate_cases, folder: Path, variants=None, ves_variant: str = "") -> dict:
     """The runs the tables need: for a budget case its baseline, every variant of
-    ``variants`` (default: all) and the direct simulations; for a plates case the baseline,
-    ``plates`` and the direct simulation on the VES's modes."""
-    variants = list(VARIANTS) if variants is None else ["baseline", *variants]
+    ``variants`` (default: all of :func:`variants_for`) and the direct simulations; for a
+    plates case the baseline, ``plates`` and the direct simulation on the VES's modes; the
+    scenarios those of ``ves_variant`` (:func:`scenario_spec`), the direct simulations as
+    long as they run. A variant whose cause the scenario has off already is a job that runs
+    nothing (:class:`CauseAlreadyOff`)."""
+    variants = variants_for(ves_variant) if variants is None else ["baseline", *variants]
     jobs = {}
     for case in dict.fromkeys([*budget_cases, *plate_cases]):
         wanted = [v for v in variants if v != "modes"] if case in budget_cases else []
         if case in plate_cases:
             wanted += ["baseline", "plates"]
         for v in dict.fromkeys(wanted):
-            jobs[(case, v)] = ("ves", (variant(case, v, folder),))
-        jobs[(case, "direct")] = ("direct", (case, False))
+            try:
+                jobs[(case, v)] = ("ves", (variant(case, v, folder, ves_variant),))
+            except CauseAlreadyOff as exc:
+                jobs[(case, v)] = ("already off", (str(exc),))
+        t_end_s = float(scenario_spec(case, ves_variant).data["simulation"]["stop"])
+        jobs[(case, "direct")] = ("direct", (case, False, ves_variant, t_end_s))
         if case in budget_cases and "modes" in variants:
-            jobs[(case, "direct_all")] = ("direct", (case, True))
+            jobs[(case, "direct_all")] = ("direct", (case, True, ves_variant, t_end_s))
     return jobs
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python analysis/srms_error_budget.py", description=__doc__.splitlines()[0])
     ap.add_argument("--cases", nargs="*", default=list(BUDGET_CASES), help="budget cases (default: %(default)s)")
+    ap.add_argument("--variant", default="", metavar="NAME",
+                    help="the budget of the VES scenarios srms_<case>_ves_NAME.toml (e.g. compensated) "
+                         "instead of srms_<case>_ves.toml")
     ap.add_argument("--no-plates-table", action="store_true", help="skip the eight cases' plates table")
     ap.add_argument("--jobs", type=int, default=2, help="worker processes (default: %(default)s)")
     ap.add_argument("-v", "--verbose", action="store_true", help="print each run's CPU time")
@@ -425,11 +484,11 @@ def main(argv=None) -> int:
     folder = args.keep or Path(tempfile.mkdtemp(prefix="ves_srms_budget_"))
     folder.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    jobs = jobs_for(args.cases, plate_cases, folder)
+    jobs = jobs_for(args.cases, plate_cases, folder, ves_variant=args.variant)
     from master.scenario import Scenario
     Scenario.from_spec(jobs[(args.cases[0] if args.cases else plate_cases[0], "baseline")][1][0])  # builds FMUs once
     results = run_all(jobs, args.jobs)
-    out = []
+    out = [f"VES scenarios srms_<case>_ves_{args.variant}.toml", ""] if args.variant else []
     for case in args.cases:
         out += [budget_table(case, budget(case, results)), ""]
     if plate_cases:

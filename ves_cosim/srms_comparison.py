@@ -106,9 +106,10 @@ def sweep(robot: str):
     return model, tr.make_trajectory(model, motions)
 
 
-def ves_modes(case: str) -> int:
-    """How many modes the case's VES scenario emulates (its controller's selection)."""
-    return case_inputs(case).modes.n_modes
+def ves_modes(case: str, variant: str = "") -> int:
+    """How many modes the case's VES scenario (``variant``: :func:`ves_path`) emulates (its
+    controller's selection)."""
+    return case_inputs(case, variant=variant).modes.n_modes
 
 
 class ComparisonInputError(ValueError):

@@ -14,15 +14,19 @@ from conftest import load_analysis
 budget = load_analysis("srms_error_budget")
 
 
-@pytest.mark.parametrize("variant", [v for v in budget.VARIANTS if v not in ("modes", "baseline")])
-def test_every_variant_loads_and_changes_what_it_names(variant, tmp_path):
-    spec = budget.variant("unberth_doss", variant, tmp_path)
+@pytest.mark.parametrize("ves_variant, variant",
+                         [(s, v) for s in ("", "compensated") for v in budget.variants_for(s)
+                          if v not in ("modes", "baseline")])
+def test_every_variant_loads_and_changes_what_it_names(ves_variant, variant, tmp_path):
+    spec = budget.variant("unberth_doss", variant, tmp_path, ves_variant)
     scenario = Scenario.from_spec(spec)
-    base = budget.scenario_spec("unberth_doss")
+    base = budget.scenario_spec("unberth_doss", ves_variant)
     assert spec.to_dict() != {k: v for k, v in base.to_dict().items() if k != "plots"}
     controller = scenario.instances["controller"].parameters
     if variant == "robot":
         assert controller["compensate.robot"] is True
+    if variant == "uncompensated":
+        assert [controller[k] for k in budget.LAG_COMPENSATIONS] == [False] * 3
     if variant == "plates":
         assert controller["compensate.plates"] is False
     if variant == "delay":
@@ -64,3 +68,38 @@ def test_the_budget_puts_the_doss_difference_on_the_legs_not_the_filter(tmp_path
     base, no_legs = rows["baseline"][0], rows["actuators"][0]
     assert base.damping > 2.5 * base.direct_damping          # the VES as built damps too much...
     assert abs(no_legs.damping - no_legs.direct_damping) < abs(base.damping - base.direct_damping) / 3
+
+
+def _controller_defaults() -> dict:
+    """The controller FMU's parameters at their declared start values."""
+    from components.controller.fmu import Controller
+    return {v.name: v.start for v in Controller.VARIABLES if v.causality == "parameter"}
+
+
+@pytest.mark.parametrize("case", ["unberth_doss", "unberth_puma560"])
+def test_the_compensated_budget_switches_the_same_causes_off_in_the_compensated_scenario(case, tmp_path):
+    """``--variant compensated``: every variant starts from srms_<case>_ves_compensated.toml
+    with the three lag compensations on, but ``uncompensated``, whose controller is the
+    as-built scenario's (every parameter the compensated scenario adds at its FMU default);
+    the direct simulations run as long as the compensated scenario; a cause the scenario has
+    off already (the PUMA 560's noise) is a job that runs nothing."""
+    jobs = budget.jobs_for([case], [], tmp_path, ves_variant="compensated")
+    compensated = budget.scenario_spec(case, "compensated")
+    assert (case, "robot") not in jobs and (case, "uncompensated") in jobs
+    for (_, name), (kind, args) in jobs.items():
+        if kind != "ves":
+            continue
+        controller = args[0].parameters("controller")
+        on = [controller.get(key, False) for key in budget.LAG_COMPENSATIONS]
+        assert on == [name != "uncompensated"] * 3, name
+    as_built = budget.scenario_spec(case).parameters("controller")
+    uncompensated = jobs[(case, "uncompensated")][1][0].parameters("controller")
+    defaults = _controller_defaults()
+    assert {k: v for k, v in uncompensated.items() if k not in as_built} == \
+        {k: defaults[k] for k in uncompensated if k not in as_built}
+    assert {k: uncompensated[k] for k in as_built} == as_built
+    stop = compensated.data["simulation"]["stop"]
+    assert stop > budget.sc.T_END_S
+    assert jobs[(case, "direct")][1] == (case, False, "compensated", stop)
+    noisy = compensated.parameters("sensor").get("noise.enabled", True)
+    assert (jobs[(case, "noise")][0] == "ves") == noisy
