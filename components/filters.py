@@ -26,6 +26,7 @@ does not depend on ``u_j``; it is the analog output at ``t_j`` driven by the hel
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -193,8 +194,16 @@ def discretize_cascade(designs, dt: float) -> DiscreteFilter:
     """
     if not (np.isfinite(dt) and dt > 0.0):
         raise ValueError(f"sample period must be positive and finite, got {dt!r}")
-    ss = analog_cascade_ss(designs)
-    return _zoh(ss, dt)
+    return _discretized_cascade(tuple(designs), float(dt))
+
+
+@functools.lru_cache(maxsize=128)
+def _discretized_cascade(designs: tuple, dt: float) -> DiscreteFilter:
+    """:func:`discretize_cascade`, remembered: every leg, actuator and controller instance a
+    scenario builds discretises the same few cascades of the legs' filters (report 2.4) at
+    the same periods, a matrix exponential each time; the filter is immutable (frozen, its
+    matrices read-only), so one instance can serve them all."""
+    return _zoh(analog_cascade_ss(designs), dt)
 
 
 def _zoh(ss, dt: float) -> DiscreteFilter:
