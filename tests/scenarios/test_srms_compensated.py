@@ -122,8 +122,8 @@ UNSTABLE_POINTS = {
 @pytest.mark.study
 @pytest.mark.parametrize("case", CASES)
 def test_the_compensations_robustness_to_a_wrong_model_of_the_legs(case):
-    # sweeps/compensation_robustness.toml's grid (the model's gains x0.8-1.2 of the tuned
-    # ones, its delay -10 to +10 ms), applied to each case's own tuning
+    # the grid of the case's own sweep, sweeps/compensation_robustness_<case>.toml (the
+    # model's gains x0.8-1.2 of the tuned ones, its delay -10 to +10 ms)
     import tomllib
     from conftest import ROOT
     from ves_cosim.sweep import read_sweep
@@ -131,7 +131,7 @@ def test_the_compensations_robustness_to_a_wrong_model_of_the_legs(case):
     tuned = tomllib.loads(path.read_text())["instances"]["controller"]["parameters"]["compensate.leg_model.gain_scale"]
     spec = ScenarioSpec.from_file(path)
     unstable = set()
-    for point in read_sweep(ROOT / "sweeps" / "compensation_robustness.toml").points():
+    for point in read_sweep(ROOT / "sweeps" / f"compensation_robustness_{case}.toml").points():
         gain, delay = point.columns["model_gain"], point.columns["controller.compensate.leg_model.delay"]
         variant = spec.with_overrides({"instances.controller.parameters.compensate.leg_model.gain_scale": gain * tuned,
                                        "instances.controller.parameters.compensate.leg_model.delay": delay})
@@ -140,3 +140,26 @@ def test_the_compensations_robustness_to_a_wrong_model_of_the_legs(case):
         if prediction.status == "unstable":
             unstable.add((gain, round(delay, 6)))
     assert unstable == UNSTABLE_POINTS[case]
+
+
+def test_every_compensated_case_has_its_robustness_sweep_over_its_own_tuning():
+    """The eight sweep files are the pattern of analysis/compensation_robustness.py, as
+    committed, and each runs its case's compensated scenario against its direct one with the
+    legs' model at 0.8, 1.0 and 1.2 times the gain_scale that scenario is tuned to and its
+    delay at -10, 0 and +10 ms (tests/sweeps/test_committed_sweeps.py checks that each loads)."""
+    import tomllib
+    from conftest import load_analysis
+    robustness = load_analysis("compensation_robustness")
+    assert sorted(robustness.compensated_cases()) == sorted(CASES)
+    assert robustness.write(check=True) == 0
+    for case in CASES:
+        sweep = tomllib.loads(robustness.sweep_path(case).read_text())
+        assert sweep["sweep"]["scenario"] == f"../scenarios/{sc.ves_path(case, variant='compensated').name}"
+        assert sweep["reference"]["scenario"] == f"../scenarios/srms_{case}_direct.toml"
+        spec = ScenarioSpec.from_file(sc.ves_path(case, variant="compensated"))
+        tuned = spec.parameters("controller").get("compensate.leg_model.gain_scale", 1.0)
+        assert sweep["reference"]["overrides"]["simulation.stop"] == spec.data["simulation"]["stop"]
+        gain, delay = sweep["grid"]
+        scale = gain["set"]["controller.compensate.leg_model.gain_scale"]["scale"]
+        assert [scale * g for g in gain["values"]] == pytest.approx([0.8 * tuned, tuned, 1.2 * tuned])
+        assert delay == {"key": "controller.compensate.leg_model.delay", "values": [-0.01, 0.0, 0.01]}
