@@ -32,7 +32,10 @@ table's.
 **Noise floor** (``--noise-floor``): the same VES scenario run with the robot still (every
 joint held; the same seed, so the same sensor noise) gives the motion the noise alone makes;
 each case's signal-to-noise ratio is the RMS of that coordinate's displacement in the VES run
-over the RMS of the still run's, over the first 15 s and over the residual window.
+over the RMS of the still run's, over the first 15 s and over the residual window; and the
+floor's RMS, the largest over the coordinates over the first 15 s as a fraction of the largest
+direct peak of its kind (as the RMS difference is): the RMS difference a VES whose only error
+were the noise would have, so the RMS difference's distance above it is what is not noise.
 
 **Variants** (``--variant NAME``): the VES scenarios ``srms_<case>_ves_<NAME>.toml`` (e.g.
 ``compensated``) instead of ``srms_<case>_ves.toml``, against the same direct scenario; the
@@ -386,6 +389,7 @@ class Row:
     split_error: float   #: max |direct - reference| / largest direct translation peak
     sampling_error: float  #: max |direct at 1/290 - direct at 1/2900| / same
     snr: tuple | None = None   #: (over the first 15 s, over the residual) with a noise floor
+    floor_rms: tuple | None = None  #: the floor's largest RMS / largest direct peak (translation, rotation)
 
 
 #: The fidelity goal of a faithful emulator (README 4.3): the worst peak ratio of the
@@ -419,15 +423,17 @@ def figures(c: Case, motion_end_s: float = MOTION_END_S, peak_window_s: float = 
     for k in ("ves", "reference"):
         freq[k], damp[k] = dominant(c.time, getattr(c, k)[:, j], motion_end_s, near_hz=freq["direct"])
     scale = peaks["direct"][:3].max()
-    snr = None
+    snr = floor_rms = None
     if c.floor is not None:
         res = c.time > motion_end_s + RESIDUAL_SETTLE_S
         snr = (_rms(c.ves[w, j]) / _rms(c.floor[w, j]), _rms(c.ves[res, j]) / _rms(c.floor[res, j]))
+        floor_rms = tuple(float(np.sqrt(np.mean(c.floor[w][:, kind] ** 2, axis=0)).max() / peaks["direct"][kind].max())
+                          for kind in (slice(0, 3), slice(3, 6)))
     return Row(c.name, c.n_modes,
                {k: (float(v[:3].max()), float(v[3:].max())) for k, v in peaks.items()},
                tuple(ratio), tuple(corr), tuple(rms), freq, damp,
                float(np.abs(c.direct[:, :3] - c.reference[:, :3]).max() / scale),
-               float(np.abs(c.direct_coarse[:, :3] - c.direct[::10, :3]).max() / scale), snr)
+               float(np.abs(c.direct_coarse[:, :3] - c.direct[::10, :3]).max() / scale), snr, floor_rms)
 
 
 def figures_against(time, ves, direct, motion_end_s: float = MOTION_END_S, peak_window_s: float = PEAK_WINDOW_S,
@@ -457,8 +463,8 @@ def table(rows: list[Row]) -> str:
     floor = any(r.snr is not None for r in rows)
     head = ("| case | modes | peak translation mm (VES / VES actual / direct / reference) | peak rotation mdeg "
             "(VES / direct) | peak ratio t, r | correlation t, r | RMS diff t, r | f Hz (VES / direct) | "
-            "damping (VES / direct / ref.) | split | sampling |" + (" SNR 0-15 s, residual |" if floor else ""))
-    lines = [head, "|" + "---|" * (12 if floor else 11)]
+            "damping (VES / direct / ref.) | split | sampling |" + (" SNR 0-15 s, residual | floor RMS t, r |" if floor else ""))
+    lines = [head, "|" + "---|" * (13 if floor else 11)]
     for r in rows:
         p = r.peaks
         lines.append(
@@ -470,7 +476,8 @@ def table(rows: list[Row]) -> str:
             f"{r.frequency_hz['ves']:.3f} / {r.frequency_hz['direct']:.3f} | "
             f"{r.damping['ves']:.4f} / {r.damping['direct']:.4f} / {r.damping['reference']:.4f} | "
             f"{100 * r.split_error:.2f} % | {100 * r.sampling_error:.2f} % |"
-            + ("" if not floor else " - |" if r.snr is None else f" {r.snr[0]:.1f}, {r.snr[1]:.1f} |"))
+            + ("" if not floor else " - | - |" if r.snr is None else
+               f" {r.snr[0]:.1f}, {r.snr[1]:.1f} | {100 * r.floor_rms[0]:.0f} %, {100 * r.floor_rms[1]:.0f} % |"))
     return "\n".join(lines)
 
 

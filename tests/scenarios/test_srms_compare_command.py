@@ -67,3 +67,27 @@ def test_a_case_with_its_progress_and_output_folder_and_the_readme_row(tmp_path,
     (row,) = [line for line in (out / "comparison.md").read_text().splitlines() if line.startswith("| unberth_doss ")]
     assert row in captured.out
     assert row in (ROOT / "README.md").read_text(encoding="utf-8").splitlines()    # the README's table
+
+
+def test_the_noise_floor_figures_of_a_ves_whose_only_error_is_the_noise():
+    """With the VES the direct motion plus the still run's noise, the RMS difference is the
+    floor's RMS (the floor is all there is to it), and the signal-to-noise ratios are the RMS
+    of the VES's coordinate over the noise's, over the first 15 s and over the residual."""
+    import numpy as np
+    time_s = np.arange(0, 35.0 + 1e-9, sc.SAMPLE_S)
+    rng = np.random.default_rng(7)
+    shape = np.array([1.0, 0.5, 0.3, 0.8, 0.4, 0.2]) * 1e-3
+    direct = np.sin(2 * np.pi * 0.4 * time_s)[:, None] * np.exp(-0.02 * time_s)[:, None] * shape
+    noise = rng.normal(scale=5e-5, size=direct.shape) * np.array([1.0, 2.0, 1.0, 1.0, 1.0, 3.0])
+    ves = direct + noise
+    case = sc.Case("synthetic", 2, time_s, ves, ves, direct, direct[::10], direct, floor=noise)
+    row = sc.figures(case)
+    assert row.floor_rms == pytest.approx(row.rms_difference, rel=1e-12)
+    window = time_s <= sc.PEAK_WINDOW_S + 1e-9
+    residual = time_s > sc.MOTION_END_S + sc.RESIDUAL_SETTLE_S
+    rms = lambda x: np.sqrt(np.mean(x ** 2))  # noqa: E731
+    assert row.snr == pytest.approx((rms(ves[window, 0]) / rms(noise[window, 0]),
+                                     rms(ves[residual, 0]) / rms(noise[residual, 0])), rel=1e-12)
+    assert row.floor_rms[0] == pytest.approx(rms(noise[window, 1]) / np.abs(direct[window, 0]).max(), rel=1e-12)
+    assert "SNR 0-15 s, residual | floor RMS t, r |" in sc.table([row])
+    assert sc.figures(sc.Case("quiet", 2, time_s, ves, ves, direct, direct[::10], direct)).floor_rms is None
