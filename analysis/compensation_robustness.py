@@ -180,11 +180,12 @@ def run_growth(folder: Path, frequency_hz: float, motion_end_s: float = sc.MOTIO
     (module doc); (nan, 0) without the run's results or a frequency."""
     from components.stability.envelope import envelope_growth
     from master.compare import read_results
+    from master.errors import ScenarioError
     if not np.isfinite(frequency_hz) or frequency_hz <= 0:
         return math.nan, 0
     try:
         results = read_results(folder)
-    except (FileNotFoundError, OSError, ValueError):
+    except ScenarioError:
         return math.nan, 0
     time_s = np.asarray(results.time, float)
     keep = time_s > motion_end_s + sc.RESIDUAL_SETTLE_S

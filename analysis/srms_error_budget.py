@@ -376,7 +376,7 @@ def budget(case: str, results: dict) -> list[tuple[str, Figures, tuple]]:
               "plates", "no_plates", "all", "all_no_plates", "robot", "uncompensated"):
         if (case, "direct_all" if v == "modes" else v) not in results:
             continue
-        if "already_off" in results[(case, v)]:
+        if "already_off" in results.get((case, v), {}):
             rows.append((v, None, (math.nan, math.nan)))
             continue
         if v == "modes":

@@ -103,3 +103,43 @@ def test_the_compensated_budget_switches_the_same_causes_off_in_the_compensated_
     assert jobs[(case, "direct")][1] == (case, False, "compensated", stop)
     noisy = compensated.parameters("sensor").get("noise.enabled", True)
     assert (jobs[(case, "noise")][0] == "ves") == noisy
+
+
+def test_a_compensated_budget_is_tabulated_from_its_runs_with_the_cause_already_off(tmp_path):
+    """The tables from stand-in runs of every job of the compensated unberth PUMA 560 (whose
+    scenario has the noise off): a VES that is the direct motion scaled per variant, so each
+    share is known; the noise row says it did not run, the modes row compares the two direct
+    runs, and ``uncompensated`` (a cause switched on) reports what it removes."""
+    import numpy as np
+    case = "unberth_puma560"
+    jobs = budget.jobs_for([case], [], tmp_path, variants=["filter", "noise", "modes", "uncompensated"],
+                           ves_variant="compensated")
+    time_s = np.arange(0, 35.0 + 1e-9, budget.sc.SAMPLE_S)
+    motion = 1e-3 * np.sin(2 * np.pi * 0.47 * time_s) * np.exp(-0.05 * time_s)
+    home = np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
+
+    def platform(scale):        # platform poses whose flange moves by about scale x the motion
+        poses = np.tile(home, (len(time_s), 1))
+        poses[:, 0] += scale * motion
+        poses[:, 5] += scale * motion    # 1 mrad about z, nearly linear at the flange
+        return poses
+
+    direct_pose = budget.sc.flange_motion(platform(1.0))
+    errors = {"baseline": 0.2, "filter": 0.1, "uncompensated": 0.4}
+    results = {}
+    for (_, name), (kind, args) in jobs.items():
+        if kind == "already off":
+            results[(case, name)] = budget._call((kind, args))
+        elif kind == "direct":
+            results[(case, name)] = {"time": time_s, "pose": direct_pose, "n": 11 if args[1] else 3, "seconds": 0}
+        else:
+            cmd = platform(1.0 + errors.get(name, 0.2))
+            results[(case, name)] = {"time": time_s, "cmd": cmd, "act": cmd, "seconds": 0}
+    rows = {name: (figures, share) for name, figures, share in budget.budget(case, results)}
+    assert rows["noise"][0] is None
+    assert rows["filter"][1] == pytest.approx((0.5, 0.5), rel=1e-3)          # (0.2 - 0.1) / 0.2
+    assert rows["uncompensated"][1] == pytest.approx((1.0, 1.0), rel=1e-3)   # (0.4 - 0.2) / 0.2, switched on
+    assert rows["modes"][1][0] == pytest.approx(0.0, abs=1e-12)
+    text = budget.budget_table(case, budget.budget(case, results))
+    assert "| 5. sensor noise | (already off in the scenario: not run) |" in text
+    assert "+100 %" in text and budget.VARIANTS["uncompensated"] in text
