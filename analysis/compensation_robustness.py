@@ -19,7 +19,8 @@ point, the prediction (the run's own stability verdict, the least stable mode's 
 and frequency), what the run did, and the fidelity figures. What the run did: ``stopped``
 when a safety check ended it; otherwise the growth rate of the commanded pose's envelope in
 a band around the predicted least stable mode's frequency (0.75-1.25 times it, as the
-stability tests read a run; components/stability/envelope.py) over the residual, the
+stability tests read a run; components/stability/envelope.py, windows of one period of the
+band's lower edge) over the residual, the
 coordinate where that band carries the most motion, and ``grows`` when that rate is
 positive, ``decays`` when it is negative. Where prediction and run disagree the run is the
 answer (the linear model linearises about rest with one valve gain at a time).
@@ -193,7 +194,8 @@ def run_growth(folder: Path, frequency_hz: float, motion_end_s: float = sc.MOTIO
     for i in range(1, POSE_COORDINATES + 1):
         y = np.asarray(results.columns[f"controller.command.pose[{i}]"], float)[keep]
         band = (BAND[0] * frequency_hz, BAND[1] * frequency_hz)
-        g = envelope_growth(time_s[keep], y, band_hz=band, settle_s=0.0)
+        # one period of the band's lower edge per window: eight or more over the residual
+        g = envelope_growth(time_s[keep], y, band_hz=band, window_s=1.0 / band[0], settle_s=0.0)
         size = float(np.median(g.envelope)) if g.envelope.size else 0.0
         if size > best[2]:
             best = (g.rate_per_s, i, size)
@@ -240,7 +242,7 @@ def case_table(case: str, rows: list[dict]) -> str:
             f"{_float(row.get('fidelity')):.2f} ({_float(row.get('fidelity.translation')):.2f}) | "
             f"{_float(row.get('fidelity.correlation')):.3f} | {_pct(_float(row.get('fidelity.frequency_error')))} | "
             f"{_pct(_float(row.get('fidelity.damping_error')))} | "
-            f"{1e3 * _float(row.get('leg_speed')):.1f} mm/s, {1e3 * _float(row.get('valve_current')):.2f} mA |")
+            f"{1e3 * _float(row.get('leg_speed')):.1f} mm/s, {_float(row.get('valve_current')):.2f} mA |")
     return "\n".join(lines)
 
 
