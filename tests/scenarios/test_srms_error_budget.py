@@ -143,3 +143,23 @@ def test_a_compensated_budget_is_tabulated_from_its_runs_with_the_cause_already_
     text = budget.budget_table(case, budget.budget(case, results))
     assert "| 5. sensor noise | (already off in the scenario: not run) |" in text
     assert "+100 %" in text and budget.VARIANTS["uncompensated"] in text
+
+
+@pytest.mark.study
+def test_with_the_compensation_the_legs_are_no_longer_the_cause_and_no_one_cause_remains(tmp_path):
+    """The README's reading of the compensated budget (unberth, DOSS): the compensation
+    removes most of the as-built VES's difference (switched off, the difference is more than
+    three times the compensated one); the legs' lag is no longer a cause (driving the robot's
+    base with the commanded motion leaves the compensation's lead with no lag to cancel: it
+    does not help, the run may even grow until the leg-speed check trips); and neither the
+    filter nor the gravity leak, switched off, removes more than a quarter of what is left."""
+    case = "unberth_doss"
+    jobs = budget.jobs_for([case], [], tmp_path, variants=["uncompensated", "actuators", "filter", "gravity"],
+                           ves_variant="compensated")
+    results = budget.run_all(jobs, workers=1)
+    rows = {variant: (figures, share) for variant, figures, share in budget.budget(case, results)}
+    base = rows["baseline"][0]
+    assert min(rows["uncompensated"][0].rms) > 3 * max(base.rms), rows["uncompensated"]
+    legs = rows["actuators"][0]
+    assert legs.error or min(legs.rms) > max(base.rms), legs
+    assert max(rows["filter"][1] + rows["gravity"][1]) < 0.25, (rows["filter"][1], rows["gravity"][1])
