@@ -176,30 +176,31 @@ def _float(text: str) -> float:
 
 
 def run_growth(folder: Path, frequency_hz: float, motion_end_s: float = sc.MOTION_END_S):
-    """(growth rate 1/s, coordinate) of the run's commanded pose in the band around
-    ``frequency_hz`` over the residual: the coordinate whose band carries the most motion
-    (module doc); (nan, 0) without the run's results or a frequency."""
+    """(growth rate 1/s, coordinate, first and last envelope) of the run's commanded pose in
+    the band around ``frequency_hz`` over the residual: the coordinate whose band carries the
+    most motion (module doc); (nan, 0, nan, nan) without the run's results or a frequency."""
     from components.stability.envelope import envelope_growth
     from master.compare import read_results
     from master.errors import ScenarioError
+    nothing = (math.nan, 0, math.nan, math.nan)
     if not np.isfinite(frequency_hz) or frequency_hz <= 0:
-        return math.nan, 0
+        return nothing
     try:
         results = read_results(folder)
     except ScenarioError:
-        return math.nan, 0
+        return nothing
     time_s = np.asarray(results.time, float)
     keep = time_s > motion_end_s + sc.RESIDUAL_SETTLE_S
-    best = (math.nan, 0, -1.0)
+    best, size_of_best = nothing, -1.0
     for i in range(1, POSE_COORDINATES + 1):
         y = np.asarray(results.columns[f"controller.command.pose[{i}]"], float)[keep]
         band = (BAND[0] * frequency_hz, BAND[1] * frequency_hz)
         # one period of the band's lower edge per window: eight or more over the residual
         g = envelope_growth(time_s[keep], y, band_hz=band, window_s=1.0 / band[0], settle_s=0.0)
         size = float(np.median(g.envelope)) if g.envelope.size else 0.0
-        if size > best[2]:
-            best = (g.rate_per_s, i, size)
-    return best[0], best[1]
+        if size > size_of_best:
+            best, size_of_best = (g.rate_per_s, i, float(g.envelope[0]), float(g.envelope[-1])), size
+    return best
 
 
 def read_case(case: str, results_dir: Path = RESULTS_DIR) -> list[dict]:
@@ -208,8 +209,8 @@ def read_case(case: str, results_dir: Path = RESULTS_DIR) -> list[dict]:
     with open(folder / "summary.csv", newline="", encoding="utf-8") as f:
         rows = list(csv.DictReader(f))
     for row in rows:
-        row["run_growth"], row["run_coordinate"] = run_growth(folder / row["folder"],
-                                                             _float(row.get("stability.frequency_hz")))
+        (row["run_growth"], row["run_coordinate"], row["run_envelope_first"],
+         row["run_envelope_last"]) = run_growth(folder / row["folder"], _float(row.get("stability.frequency_hz")))
     return rows
 
 
@@ -219,7 +220,10 @@ def _outcome(row: dict) -> str:
     rate = row["run_growth"]
     if not np.isfinite(rate):
         return "ran (no growth read)"
-    return f"{'grows' if rate > 0 else 'decays'} ({rate:+.3f})"
+    # the band's motion at the first and last window: micrometres (x, y, z) or microradians
+    unit = "um" if row["run_coordinate"] <= 3 else "urad"
+    first, last = 1e6 * row["run_envelope_first"], 1e6 * row["run_envelope_last"]
+    return f"{'grows' if rate > 0 else 'decays'} ({rate:+.3f}; {first:.0f} -> {last:.0f} {unit})"
 
 
 def _pct(x: float) -> str:
