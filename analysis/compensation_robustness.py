@@ -22,7 +22,8 @@ a band around the predicted least stable mode's frequency (0.75-1.25 times it, a
 stability tests read a run; components/stability/envelope.py, windows of one period of the
 band's lower edge) over the residual, the
 coordinate where that band carries the most motion, and ``grows`` when that rate is
-positive, ``decays`` when it is negative. Where prediction and run disagree the run is the
+positive and the last window's envelope above the first's, ``decays`` when both say the
+opposite, ``neither`` when they disagree (a beat, or a mode held at a floor). Where prediction and run disagree the run is the
 answer (the linear model linearises about rest with one valve gain at a time).
 """
 from __future__ import annotations
@@ -223,7 +224,10 @@ def _outcome(row: dict) -> str:
     # the band's motion at the first and last window: micrometres (x, y, z) or microradians
     unit = "um" if row["run_coordinate"] <= 3 else "urad"
     first, last = 1e6 * row["run_envelope_first"], 1e6 * row["run_envelope_last"]
-    return f"{'grows' if rate > 0 else 'decays'} ({rate:+.3f}; {first:.0f} -> {last:.0f} {unit})"
+    # the slope and the ends agree for a mode that grows or decays; a beat or a mode held at
+    # a floor can make them disagree, and then the run says neither
+    verdict = "grows" if rate > 0 and last > first else "decays" if rate < 0 and last < first else "neither"
+    return f"{verdict} ({rate:+.3f}; {first:.0f} -> {last:.0f} {unit})"
 
 
 def _pct(x: float) -> str:
