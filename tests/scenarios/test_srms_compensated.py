@@ -163,3 +163,31 @@ def test_every_compensated_case_has_its_robustness_sweep_over_its_own_tuning():
         scale = gain["set"]["controller.compensate.leg_model.gain_scale"]["scale"]
         assert [scale * g for g in gain["values"]] == pytest.approx([0.8 * tuned, tuned, 1.2 * tuned])
         assert delay == {"key": "controller.compensate.leg_model.delay", "values": [-0.01, 0.0, 0.01]}
+
+
+#: what the robustness runs showed (README 4.3), at points whose run is clear either way:
+#: (case, point index in its sweep, its model gain x tuned and delay, what the run does)
+ROBUSTNESS_RUNS = [
+    ("capture_doss", 2, (0.8, 0.01), "grows"),            # predicted unstable, and the run grows
+    ("low_hover_puma560", 2, (0.8, 0.01), "grows"),       # predicted stable, and yet the run grows
+    ("unberth_puma560", 5, (1.0, 0.01), "decays"),        # predicted unstable, and yet the run decays
+    ("low_hover_doss", 4, (1.0, 0.0), "decays"),          # as tuned
+]
+
+
+@pytest.mark.study
+@pytest.mark.parametrize("case, index, point, outcome", ROBUSTNESS_RUNS, ids=lambda v: str(v))
+def test_the_robustness_runs_where_the_co_simulation_is_the_answer(case, index, point, outcome, tmp_path):
+    """Points of the robustness sweeps run as `ves-cosim sweep` runs them: the run ends
+    without a safety stop, and its commanded pose, in a band around the mode its prediction
+    names, grows or decays as the README's table says (analysis/compensation_robustness.py)."""
+    from conftest import load_analysis
+    robustness = load_analysis("compensation_robustness")
+    path = robustness.sweep_path(case)
+    out = tmp_path / path.stem
+    assert main(["sweep", str(path), "--out", str(out), "-q", "--no-plots", "--workers", "1",
+                 "--points", str(index)]) == 0
+    (row,) = robustness.read_case(case, tmp_path)
+    assert (float(row["model_gain"]), float(row["controller.compensate.leg_model.delay"])) == point
+    assert row["status"] == "ok", row["message"]
+    assert robustness._outcome(row).split()[0] == outcome, robustness._outcome(row)
