@@ -215,7 +215,7 @@ def read_case(case: str, results_dir: Path = RESULTS_DIR) -> list[dict]:
     return rows
 
 
-def _outcome(row: dict) -> str:
+def run_outcome(row: dict) -> str:
     if row["status"] != "ok":
         return f"{row['status']} ({row['message'][:60]})"
     rate = row["run_growth"]
@@ -246,7 +246,7 @@ def case_table(case: str, rows: list[dict]) -> str:
         mark = f"**{verdict}**" if verdict == "unstable" else verdict
         tuned = " (as tuned)" if gain == 1.0 and delay == 0.0 else ""
         lines.append(
-            f"| {gain:.1f} x, {1e3 * delay:+.0f} ms{tuned} | {mark} ({growth:+.3f}, {freq:.2f}) | {_outcome(row)} | "
+            f"| {gain:.1f} x, {1e3 * delay:+.0f} ms{tuned} | {mark} ({growth:+.3f}, {freq:.2f}) | {run_outcome(row)} | "
             f"{_float(row.get('fidelity')):.2f} ({_float(row.get('fidelity.translation')):.2f}) | "
             f"{_float(row.get('fidelity.correlation')):.3f} | {_pct(_float(row.get('fidelity.frequency_error')))} | "
             f"{_pct(_float(row.get('fidelity.damping_error')))} | "

@@ -190,4 +190,4 @@ def test_the_robustness_runs_where_the_co_simulation_is_the_answer(case, index, 
     (row,) = robustness.read_case(case, tmp_path)
     assert (float(row["model_gain"]), float(row["controller.compensate.leg_model.delay"])) == point
     assert row["status"] == "ok", row["message"]
-    assert robustness._outcome(row).split()[0] == outcome, robustness._outcome(row)
+    assert robustness.run_outcome(row).split()[0] == outcome, robustness.run_outcome(row)
