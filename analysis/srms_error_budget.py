@@ -59,7 +59,9 @@ scenarios, e.g. ``compensated`` (the legs' lag compensated, 35 s runs): the same
 switched off in the same way, the direct simulations as long as the VES run and on the
 variant's modes (the compensated DOSS keeps 3 where the as-built keeps 2). A cause the
 variant's scenario already has off (the compensated PUMA 560 cases run without sensor noise)
-is not run; its row says so.
+is not run; its row says so. ``--variant compensated --no-plates-table --jobs 1``: 30 runs of
+35 s, about 9 minutes of CPU (17 minutes on a shared 2-CPU machine; the controller at the
+base step, rows 2 and 9, takes most of it).
 
 Native twins: the scenarios run the actuators and the robot on their C twins (the Python FMUs'
 results, tests/native); a run with the sensor's noise off (``noise``, ``all``) runs the sensor
