@@ -139,6 +139,27 @@ INITIAL_CHECKS = (
 _ZERO6 = read_only(np.zeros(6))
 
 
+def _built(cls, values: dict):
+    """An instance of the frozen dataclass ``cls`` holding ``values`` (every field given):
+    what ``cls(**values)`` builds for a class without ``__post_init__``, without one
+    ``object.__setattr__`` call per field (a step builds its outputs every control period)."""
+    obj = object.__new__(cls)
+    obj.__dict__.update(values)
+    return obj
+
+
+def _evolved(state: "ControllerState", changes: dict) -> "ControllerState":
+    """``dataclasses.replace(state, **changes)`` for the state: ControllerState has no
+    ``__post_init__`` and only init fields, so replace's result is a copy of the state's
+    fields with the changes; built here without replace's per-call field walk and
+    keyword call (every control step)."""
+    fields = state.__dict__.copy()
+    fields.update(changes)
+    new = object.__new__(ControllerState)
+    new.__dict__ = fields
+    return new
+
+
 def _flat(v) -> np.ndarray:
     """v as a read-only float vector; no copy of one that already is (the leg commands a
     loop feeds back as the next step's counts), one copy of anything else."""
@@ -169,6 +190,15 @@ class ControllerInputs:
     panic: bool = False
     adc_counts: np.ndarray | None = None
     q: np.ndarray | None = None
+
+    @classmethod
+    def of_own_arrays(cls, leg_counts: np.ndarray, panic: bool, adc_counts: np.ndarray | None,
+                      q: np.ndarray | None) -> "ControllerInputs":
+        """Inputs from arrays made for them alone: read-only float64 vectors owning their
+        memory, 6 leg counts and 6 A/D counts (an FMU adapter's copies of its variables,
+        every control step). ``__post_init__`` would hand them on as they are; this skips
+        its checks of what the caller guarantees."""
+        return _built(cls, {"leg_counts": leg_counts, "panic": panic, "adc_counts": adc_counts, "q": q})
 
     def __post_init__(self):
         c = _flat(self.leg_counts)
@@ -398,21 +428,21 @@ def outputs(state: ControllerState) -> ControllerOutputs:
     result = None if state.calibration is None else state.calibration.result
     # the state's arrays are read-only arrays of their own (read_only, freeze): handed on
     # without a copy (shared_read_only still copies anything else a caller put in)
-    return ControllerOutputs(
-        leg_command=shared_read_only(state.leg_command),
-        command_pose=shared_read_only(state.command_pose),
-        command_twist=shared_read_only(state.command_twist),
-        command_twist_dot=shared_read_only(state.command_twist_dot),
-        safety_ok=not state.tripped,
-        safety_code=int(state.code),
-        wrench_measured_S=shared_read_only(state.wrench_measured_S),
-        wrench_measured=shared_read_only(state.wrench_measured),
-        wrench_gravity=shared_read_only(state.wrench_gravity),
-        wrench_dynamic=shared_read_only(state.wrench_dynamic),
-        calibration_mean=_ZERO6 if result is None else shared_read_only(result.bias_counts),
-        calibration_std=_ZERO6 if result is None else shared_read_only(result.std_counts),
-        calibration_done=result is not None,
-    )
+    return _built(ControllerOutputs, {
+        "leg_command": shared_read_only(state.leg_command),
+        "command_pose": shared_read_only(state.command_pose),
+        "command_twist": shared_read_only(state.command_twist),
+        "command_twist_dot": shared_read_only(state.command_twist_dot),
+        "safety_ok": not state.tripped,
+        "safety_code": int(state.code),
+        "wrench_measured_S": shared_read_only(state.wrench_measured_S),
+        "wrench_measured": shared_read_only(state.wrench_measured),
+        "wrench_gravity": shared_read_only(state.wrench_gravity),
+        "wrench_dynamic": shared_read_only(state.wrench_dynamic),
+        "calibration_mean": _ZERO6 if result is None else shared_read_only(result.bias_counts),
+        "calibration_std": _ZERO6 if result is None else shared_read_only(result.std_counts),
+        "calibration_done": result is not None,
+    })
 
 
 def _needs_adc(params: ControllerParams) -> bool:
@@ -470,7 +500,7 @@ def step(params: ControllerParams, state: ControllerState, inputs: ControllerInp
         raise ValueError(f"controller mode {params.mode!r} needs the A/D counts (adc_counts)")
     common = _measured(params, state, inputs)
     if state.tripped:
-        new = replace(state, **common)
+        new = _evolved(state, common)
         return new, outputs(new)
 
     geom = params.geometry
@@ -494,27 +524,25 @@ def step(params: ControllerParams, state: ControllerState, inputs: ControllerInp
     if params.pose_response is not None:
         common["pose_filter"] = measurement.pose_filter_after(params, state)
     if res.ok:
-        new = replace(
-            state,
-            leg_command=freeze(legs.leg_commands(geom, pq.leg_lengths_m, params.round_commands)),
-            command_lengths_m=shared_read_only(pq.leg_lengths_m),
-            command_pose=shared_read_only(sample.pose),
-            command_twist=shared_read_only(sample.twist),
-            command_twist_dot=shared_read_only(sample.twist_dot),
-            lead_filter=lead_filter,
+        new = _evolved(state, {
+            "leg_command": freeze(legs.leg_commands(geom, pq.leg_lengths_m, params.round_commands)),
+            "command_lengths_m": shared_read_only(pq.leg_lengths_m),
+            "command_pose": shared_read_only(sample.pose),
+            "command_twist": shared_read_only(sample.twist),
+            "command_twist_dot": shared_read_only(sample.twist_dot),
+            "lead_filter": lead_filter,
             **fields,
             **common,
-        )
+        })
     else:
         # Hold: the last safe command stays, the motion stops, the model freezes.
-        new = replace(
-            state,
-            command_twist=read_only(np.zeros(6)),
-            command_twist_dot=read_only(np.zeros(6)),
-            tripped=True,
-            code=res.code,
-            tripped_codes=res.tripped,
-            details=res.details,
+        new = _evolved(state, {
+            "command_twist": read_only(np.zeros(6)),
+            "command_twist_dot": read_only(np.zeros(6)),
+            "tripped": True,
+            "code": res.code,
+            "tripped_codes": res.tripped,
+            "details": res.details,
             **common,
-        )
+        })
     return new, outputs(new)

@@ -262,11 +262,25 @@ class Controller(CoreAdapter):
         return [f"compensate.robot (the robot's inertia in the admittance's modal mass) needs the robot's {n} "
                 f"joint angles connected to robot.q (not connected: {', '.join(missing)})"]
 
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        # where the inputs live in the value array, looked up once (read every control step)
+        self._leg_counts_at = self._index["leg.counts[1]"]
+        self._panic_at = self._index["panic"]
+        self._adc_at = self._index["adc[1]"]
+        self._q_at = self._index["robot.q[1]"]
+
+    def _own(self, i: int, n: int):
+        """A read-only copy of n values from value reference i on (an array of its own)."""
+        a = self._x[i:i + n].copy()
+        a.setflags(write=False)
+        return a
+
     def inputs(self, t: float) -> core.ControllerInputs:
         n_joints = self.params.gravity.n_joints
-        return core.ControllerInputs(
-            leg_counts=self.vec("leg.counts", 6), panic=self.boolean("panic"), adc_counts=self.vec("adc", 6),
-            q=self.vec("robot.q", MAX_JOINTS)[:n_joints] if n_joints else None)
+        return core.ControllerInputs.of_own_arrays(
+            leg_counts=self._own(self._leg_counts_at, 6), panic=bool(self._x[self._panic_at]),
+            adc_counts=self._own(self._adc_at, 6), q=self._own(self._q_at, n_joints) if n_joints else None)
 
     def initialize(self) -> None:
         self._written = False
