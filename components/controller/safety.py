@@ -49,7 +49,7 @@ measurements (:data:`CHECKS`); :func:`check` runs those asked for in :data:`CHEC
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from enum import IntEnum
 
 import numpy as np
@@ -127,6 +127,11 @@ class PoseQuantities:
     spherical_rad: np.ndarray | None
     adjacent_distances_m: np.ndarray | None
     error: str = ""
+    #: (arrays, lists): the pose, leg lengths, joint angles and distances as the lists of
+    #: floats :func:`pose_quantities` computed them from, with the arrays made of them (the
+    #: checks compare floats, every control step); a list stands for its field while the
+    #: field is still that array (not after a ``replace``); None: the checks read the arrays
+    floats: tuple | None = field(default=None, compare=False, repr=False)
 
 
 def _frozen(values: list) -> np.ndarray:
@@ -151,8 +156,9 @@ def pose_quantities(geom, pose) -> PoseQuantities:
     PoseQuantities
     """
     pose = np.array(pose, dtype=float).reshape(6)
-    if not all(map(math.isfinite, pose.tolist())):
-        return PoseQuantities(pose, False, None, None, None, None, f"pose not finite: {pose.tolist()}")
+    pose_floats = pose.tolist()
+    if not all(map(math.isfinite, pose_floats)):
+        return PoseQuantities(pose, False, None, None, None, None, f"pose not finite: {pose_floats}")
     try:
         # the inverse kinematics, joint angles and leg distances from one leg computation.
         # No np.errstate around it (a context manager every control step): for a finite
@@ -165,8 +171,8 @@ def pose_quantities(geom, pose) -> PoseQuantities:
     if not all(all(map(math.isfinite, v)) for v in values):
         return PoseQuantities(pose, False, None, None, None, None, "kinematics not finite")
     # read-only arrays of their own: the controller hands them on without a copy
-    lengths, uj, sj, dist = (_frozen(v) for v in values)
-    return PoseQuantities(pose, True, lengths, uj, sj, dist)
+    arrays = (pose, *map(_frozen, values))
+    return PoseQuantities(pose, True, *arrays[1:], floats=(arrays, (pose_floats, *values)))
 
 
 @dataclass(frozen=True)
@@ -268,9 +274,22 @@ def _kinematics(limits, geom, inputs, period_s):
     return None if cmd.ok else (cmd.error or "kinematics failed")
 
 
+#: PoseQuantities.floats' order
+_POSE, _LENGTHS, _UNIVERSAL, _SPHERICAL, _DISTANCES = range(5)
+
+
+def _command_floats(cmd: PoseQuantities, k: int, array) -> list:
+    """The command's field ``array`` (number ``k`` of PoseQuantities.floats) as a list of
+    floats: the one it was made from while it is still that array."""
+    kept = cmd.floats
+    if kept is not None and kept[0][k] is array:
+        return kept[1][k]
+    return _floats(array)
+
+
 def _motion_limits(limits, geom, inputs, period_s):
     cmd = inputs.command
-    devf = _differences(cmd.pose, geom.home_pose)
+    devf = list(map(float.__sub__, _command_floats(cmd, _POSE, cmd.pose), _floats(geom.home_pose)))
     lim_m = geom.workspace_translation_m + limits.motion_tolerance_m
     lim_rad = geom.workspace_rotation_rad + limits.motion_tolerance_rad
     if _within(devf[:3], lim_m) and _within(devf[3:], lim_rad):
@@ -288,7 +307,7 @@ def _actuator_limits(limits, geom, inputs, period_s):
         return None
     L = inputs.command.leg_lengths_m
     lo, hi = limits.actuator_range_m(geom)
-    Lf = L.tolist()
+    Lf = _command_floats(inputs.command, _LENGTHS, L)
     if all(map(float(lo).__le__, Lf)) and all(map(float(hi).__ge__, Lf)):   # as _within
         return None
     bad = ~((L >= lo) & (L <= hi))
@@ -297,8 +316,11 @@ def _actuator_limits(limits, geom, inputs, period_s):
 
 def _joint_limits(limits, geom, inputs, period_s):
     cmd = inputs.command
-    if not cmd.ok or (_within(cmd.universal_rad.tolist(), geom.universal_joint_max_rad)
-                      and _within(cmd.spherical_rad.tolist(), geom.spherical_joint_max_rad)):
+    if not cmd.ok:
+        return None
+    uj = _command_floats(cmd, _UNIVERSAL, cmd.universal_rad)
+    sj = _command_floats(cmd, _SPHERICAL, cmd.spherical_rad)
+    if _within(uj, geom.universal_joint_max_rad) and _within(sj, geom.spherical_joint_max_rad):
         return None
     bu = _beyond(cmd.universal_rad, geom.universal_joint_max_rad)
     bs = _beyond(cmd.spherical_rad, geom.spherical_joint_max_rad)
@@ -311,7 +333,7 @@ def _collide(limits, geom, inputs, period_s):
     if not inputs.command.ok:
         return None
     d = inputs.command.adjacent_distances_m
-    if all(map(float(geom.leg_diameter_m).__le__, d.tolist())):   # as _within
+    if all(map(float(geom.leg_diameter_m).__le__, _command_floats(inputs.command, _DISTANCES, d))):   # as _within
         return None
     bad = ~(d >= geom.leg_diameter_m)
     pairs = ", ".join(f"{i + 1}-{(i + 1) % 6 + 1}" for i in np.flatnonzero(bad))
@@ -322,7 +344,9 @@ def _velocity(limits, geom, inputs, period_s):
     if not inputs.command.ok or inputs.previous_leg_lengths_m is None:
         return None
     L = inputs.command.leg_lengths_m
-    if _within(_differences(L, inputs.previous_leg_lengths_m), limits.leg_speed_limit_m_s * period_s):
+    Lf = _command_floats(inputs.command, _LENGTHS, L)
+    if _within(list(map(float.__sub__, Lf, _floats(inputs.previous_leg_lengths_m))),
+               limits.leg_speed_limit_m_s * period_s):
         return None
     step = L - np.asarray(inputs.previous_leg_lengths_m, dtype=float)
     bad = _beyond(step, limits.leg_speed_limit_m_s * period_s)
@@ -369,6 +393,9 @@ CHECKS = {
     SafetyCode.FLOW_LIMITS: _flow_limits,
 }
 
+#: (code, check) in :data:`CHECK_ORDER`: every step runs them all
+_ALL_CHECKS = tuple((c, CHECKS[c]) for c in CHECK_ORDER)
+
 
 def check(
     limits: SafetyLimits,
@@ -394,8 +421,8 @@ def check(
     -------
     SafetyResult
     """
-    run = CHECK_ORDER if only is None else [c for c in CHECK_ORDER if c in frozenset(only)]
-    found = [(c, msg) for c in run if (msg := CHECKS[c](limits, geom, inputs, period_s)) is not None]
+    run = _ALL_CHECKS if only is None else [(c, CHECKS[c]) for c in CHECK_ORDER if c in frozenset(only)]
+    found = [(c, msg) for c, check_of in run if (msg := check_of(limits, geom, inputs, period_s)) is not None]
     if not found:
         return _NOTHING_TRIPPED
     return SafetyResult(code=found[0][0], tripped=tuple(c for c, _ in found), details=tuple(m for _, m in found))
