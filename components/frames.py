@@ -70,6 +70,7 @@ __all__ = [
     "twist_dot_from_pose_accels",
     "twist_list",
     "twist_dot_list",
+    "twist_and_twist_dot_lists",
     "pose_rates_from_twist",
     "pose_accels_from_twist_dot",
     "shift_wrench",
@@ -363,6 +364,21 @@ def twist_dot_list(pose, rates: list, accels: list) -> list:
                   (cg * cb * gd - sg * sb * bd) * ad + (-sg * gd) * bd,
                   (-cb * bd) * ad]
     return accels[:3] + [u + v for u, v in zip(e_acc, edot_rates)]
+
+
+def twist_and_twist_dot_lists(pose, rates: list, accels: list) -> tuple[list, list]:
+    """(:func:`twist_list`, :func:`twist_dot_list`) of one pose, its trigonometry computed
+    once instead of three times (the controller's admittance command, every control step);
+    the same expressions on the same floats."""
+    ad, bd, gd = rates[3:6]
+    add, bdd, gdd = accels[3:6]
+    cb, sb, cg, sg = _e_trig(pose)
+    twist = rates[:3] + [cg * cb * ad - sg * bd, sg * cb * ad + cg * bd, gd - sb * ad]
+    e_acc = [cg * cb * add - sg * bdd, sg * cb * add + cg * bdd, gdd - sb * add]
+    edot_rates = [(-sg * cb * gd - cg * sb * bd) * ad + (-cg * gd) * bd,
+                  (cg * cb * gd - sg * sb * bd) * ad + (-sg * gd) * bd,
+                  (-cb * bd) * ad]
+    return twist, accels[:3] + [u + v for u, v in zip(e_acc, edot_rates)]
 
 
 def _e_trig(pose) -> tuple[float, float, float, float]:

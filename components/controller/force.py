@@ -40,7 +40,7 @@ see :mod:`.core`.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -79,6 +79,10 @@ class ForceParams:
     R_PS: np.ndarray
     # report C Force Measurement: "a translation in all coordinates" (mounting.toml)
     sensor_origin_P: np.ndarray
+    #: R_PS as 3 rows of 3 floats and sensor_origin_P as 3 floats (the tuple forms take
+    #: floats, every control step; derived, not given)
+    _R_PS_rows: list = field(default=None, init=False, repr=False, compare=False)
+    _sensor_origin_floats: list = field(default=None, init=False, repr=False, compare=False)
 
     def __post_init__(self):
         for name, shape in (("C_proc", (6, 6)), ("bias_counts", (6,)), ("R_PS", (3, 3)),
@@ -90,6 +94,8 @@ class ForceParams:
         R = self.R_PS
         if not np.allclose(R.T @ R, np.eye(3), atol=1e-12) or np.linalg.det(R) < 0:
             raise ValueError("ForceParams.R_PS must be a rotation matrix")
+        object.__setattr__(self, "_R_PS_rows", R.tolist())
+        object.__setattr__(self, "_sensor_origin_floats", self.sensor_origin_P.tolist())
 
 
 def _check_invertible(name: str, A: np.ndarray) -> None:
@@ -174,8 +180,8 @@ def wrench_S_to_P_tuple(params: ForceParams, W_S) -> tuple:
     """:func:`wrench_S_to_P` on plain floats: W_S a sequence of 6 floats, a tuple returned."""
     # on plain floats (frames' tuple forms): the controller does this every step, and
     # numpy's cost per call on 3-vectors is many times the arithmetic
-    W = frames.rotate_wrench_tuple(params.R_PS.tolist(), W_S)
-    return frames.shift_wrench_tuple(W, params.sensor_origin_P.tolist())
+    W = frames.rotate_wrench_tuple(params._R_PS_rows, W_S)
+    return frames.shift_wrench_tuple(W, params._sensor_origin_floats)
 
 
 def wrench_P_to_I(W_P, pose) -> np.ndarray:

@@ -82,12 +82,23 @@ class GravityParams:
     gravity_I: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, -STANDARD_GRAVITY_M_S2]))
     # report appendix C Gravity Compensation: the plates are compensated too
     include_plates: bool = True
+    #: what static_wrench_floats reads every control step, as floats (derived, not given):
+    #: gravity_I, the plates' (mass, centre in {P}) when included, the flange origin in {P}
+    _gravity_floats: list = field(default=None, init=False, repr=False, compare=False)
+    _plate_floats: tuple = field(default=(), init=False, repr=False, compare=False)
+    _flange_floats: list = field(default=None, init=False, repr=False, compare=False)
 
     def __post_init__(self):
         g = np.array(self.gravity_I, dtype=float).reshape(-1)
         if g.shape != (3,) or not np.all(np.isfinite(g)):
             raise ValueError(f"gravity_I must be 3 finite numbers, m/s^2, got {g.tolist()}")
         object.__setattr__(self, "gravity_I", read_only(g))
+        object.__setattr__(self, "_gravity_floats", g.tolist())
+        if self.include_plates:
+            object.__setattr__(self, "_plate_floats", tuple(
+                (body.mass_kg, body.centre_P.tolist())
+                for body in (self.mounting.top_plate, self.mounting.adapter_plate)))
+        object.__setattr__(self, "_flange_floats", self.mounting.flange_origin_P.tolist())
         if self.robot is not None and not all(hasattr(self.robot, a) for a in ("n", "bodies", "joints")):
             raise TypeError("GravityParams.robot must be a RobotModel (robot.model.load_robot) or None")
 
@@ -135,16 +146,17 @@ def static_wrench_floats(params: GravityParams, q, R, cache=None) -> tuple[tuple
     cache that call returned for the previous joint angles, or None), which recomputes only
     the composite bodies beyond the last joint that moved, with the same operations, so the
     wrench does not depend on the cache. Returns (the tuple of 6 floats, the new cache)."""
-    if not params.enabled:
+    gx, gy, gz = params._gravity_floats
+    if not (gx or gy or gz):                # params.enabled
         return (0.0,) * 6, cache
     # on plain floats (every control step; numpy's cost per call on 3- and 6-vectors
     # is many times the arithmetic): g_P = R^T g, W = 0 + plates + robot, R W
-    gx, gy, gz = params.gravity_I.tolist()
-    g_P = [R[0][j] * gx + R[1][j] * gy + R[2][j] * gz for j in range(3)]
+    r0, r1, r2 = R
+    g_P = [r0[0] * gx + r1[0] * gy + r2[0] * gz, r0[1] * gx + r1[1] * gy + r2[1] * gz,
+           r0[2] * gx + r1[2] * gy + r2[2] * gz]
     W = (0.0,) * 6                          # about the {P} origin, {P} axes
-    if params.include_plates:
-        for body in (params.mounting.top_plate, params.mounting.adapter_plate):
-            W = _add6(W, gravity_wrench(body.mass_kg, body.centre_P.tolist(), g_P))
+    for mass, centre in params._plate_floats:    # the plates, when included
+        W = _add6(W, gravity_wrench(mass, centre, g_P))
     if params.robot is not None:
         n = params.n_joints
         if q.__class__ is np.ndarray and q.shape == (n,):
@@ -157,7 +169,7 @@ def static_wrench_floats(params: GravityParams, q, R, cache=None) -> tuple[tuple
             raise ValueError(f"gravity compensation needs the robot's {n} joint angles, got {shown}")
         mass, com, _, cache = mass_properties_floats(params.robot, qs, cache)
         # the flange frame is parallel to {P} at mounting.flange_origin_P
-        fx, fy, fz = params.mounting.flange_origin_P.tolist()
+        fx, fy, fz = params._flange_floats
         W = _add6(W, gravity_wrench(mass, [com[0] + fx, com[1] + fy, com[2] + fz], g_P))
     return frames.rotate_wrench_tuple(R, W), cache
 

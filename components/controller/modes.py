@@ -104,10 +104,12 @@ def mode_of(name: str):
 
 def _admittance_sample(params, out: adm.AdmittanceOutputs) -> TrajectorySample:
     pose = np.asarray(params.geometry.home_pose, dtype=float) + out.x
+    # frames.twist_from_pose_rates and twist_dot_from_pose_accels on the same floats, the
+    # pose's trigonometry once (every control step)
+    twist, twist_dot = frames.twist_and_twist_dot_lists(pose.tolist(), out.xd.tolist(), out.xdd.tolist())
     return TrajectorySample(
         time_s=0.0, pose=freeze(pose), pose_rates=out.xd, pose_accels=out.xdd,
-        twist=freeze(frames.twist_from_pose_rates(pose, out.xd)),
-        twist_dot=freeze(frames.twist_dot_from_pose_accels(pose, out.xd, out.xdd)))
+        twist=freeze(np.array(twist)), twist_dot=freeze(np.array(twist_dot)))
 
 
 def admittance_for(params, state, q) -> tuple:
