@@ -471,11 +471,13 @@ class Fmi2Methods:
     def get_real(self, vrs):
         return self._get_numbers(vrs).tolist()
 
+    # on the values as Python floats: round() and bool() of a numpy scalar cost many
+    # times theirs (a master gets the controller's safety code every step)
     def get_integer(self, vrs):
-        return [int(round(v)) for v in self._get_numbers(vrs)]
+        return [int(round(v)) for v in self._get_numbers(vrs).tolist()]
 
     def get_boolean(self, vrs):
-        return [bool(v) for v in self._get_numbers(vrs)]
+        return [bool(v) for v in self._get_numbers(vrs).tolist()]
 
     def get_string(self, vrs):
         return self._get_strings(vrs)
@@ -499,11 +501,11 @@ class Fmi3Methods:
     def get_float64(self, vrs):
         return self._get_numbers(vrs).tolist()
 
-    def get_int32(self, vrs):
-        return [int(round(v)) for v in self._get_numbers(vrs)]
+    def get_int32(self, vrs):       # on Python floats, as Fmi2Methods.get_integer
+        return [int(round(v)) for v in self._get_numbers(vrs).tolist()]
 
     def get_boolean(self, vrs):
-        return [bool(v) for v in self._get_numbers(vrs)]
+        return [bool(v) for v in self._get_numbers(vrs).tolist()]
 
     def get_string(self, vrs):
         return self._get_strings(vrs)

@@ -83,6 +83,7 @@ from ..datafile import Reader, read_toml
 from ..modal.discrete import zoh
 from ..modal.model import (MODAL_TOL, ModalModel, from_physical, modal_problems, modal_state_space,
                            modes_of_physical)
+from .records import built
 
 __all__ = [
     "SYMMETRY_RTOL",
@@ -637,8 +638,8 @@ def outputs(params: AdmittanceParams, state: AdmittanceState, W) -> AdmittanceOu
     s = state.s
     W = np.asarray(W, dtype=float)
     # the products are new arrays of these outputs alone: frozen in place, not copied
-    return AdmittanceOutputs(x=freeze(params.Cx @ s), xd=freeze(params.Cv @ s),
-                             xdd=freeze(params.Ca @ s + params.Da @ W))
+    return built(AdmittanceOutputs, {"x": freeze(params.Cx @ s), "xd": freeze(params.Cv @ s),
+                                     "xdd": freeze(params.Ca @ s + params.Da @ W)})
 
 
 def step(params: AdmittanceParams, state: AdmittanceState, inputs: AdmittanceInputs,
@@ -673,7 +674,7 @@ def step(params: AdmittanceParams, state: AdmittanceState, inputs: AdmittanceInp
     W = np.asarray(inputs.wrench, dtype=float).reshape(-1)
     if W.shape != (6,):
         raise ValueError(f"admittance wrench must have 6 entries, got shape {W.shape}")
-    new = AdmittanceState(freeze(params.phi @ state.s + params.Gamma @ W))
+    new = built(AdmittanceState, {"s": freeze(params.phi @ state.s + params.Gamma @ W)})
     return new, outputs(params, new, W)
 
 

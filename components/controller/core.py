@@ -111,6 +111,7 @@ from . import calibration as cal
 from . import legs, measurement
 from .modes import MODES, mode_of
 from .params import ControllerParams
+from .records import built
 from .safety import SafetyCode, SafetyInputs, check, pose_quantities
 from ..stewart.kinematics import KinematicsError, inverse_acceleration, inverse_velocity
 from . import lead as ld
@@ -137,15 +138,6 @@ INITIAL_CHECKS = (
 )
 
 _ZERO6 = read_only(np.zeros(6))
-
-
-def _built(cls, values: dict):
-    """An instance of the frozen dataclass ``cls`` holding ``values`` (every field given):
-    what ``cls(**values)`` builds for a class without ``__post_init__``, without one
-    ``object.__setattr__`` call per field (a step builds its outputs every control period)."""
-    obj = object.__new__(cls)
-    obj.__dict__.update(values)
-    return obj
 
 
 def _evolved(state: "ControllerState", changes: dict) -> "ControllerState":
@@ -198,7 +190,7 @@ class ControllerInputs:
         memory, 6 leg counts and 6 A/D counts (an FMU adapter's copies of its variables,
         every control step). ``__post_init__`` would hand them on as they are; this skips
         its checks of what the caller guarantees."""
-        return _built(cls, {"leg_counts": leg_counts, "panic": panic, "adc_counts": adc_counts, "q": q})
+        return built(cls, {"leg_counts": leg_counts, "panic": panic, "adc_counts": adc_counts, "q": q})
 
     def __post_init__(self):
         c = _flat(self.leg_counts)
@@ -428,7 +420,7 @@ def outputs(state: ControllerState) -> ControllerOutputs:
     result = None if state.calibration is None else state.calibration.result
     # the state's arrays are read-only arrays of their own (read_only, freeze): handed on
     # without a copy (shared_read_only still copies anything else a caller put in)
-    return _built(ControllerOutputs, {
+    return built(ControllerOutputs, {
         "leg_command": shared_read_only(state.leg_command),
         "command_pose": shared_read_only(state.command_pose),
         "command_twist": shared_read_only(state.command_twist),
@@ -509,14 +501,14 @@ def step(params: ControllerParams, state: ControllerState, inputs: ControllerInp
     res = check(
         params.safety,
         geom,
-        SafetyInputs(
-            command=pq,
-            previous_leg_lengths_m=state.command_lengths_m,
-            active_command_lengths_m=legs.lengths_from_counts(geom, state.leg_command),
-            measured_lengths_m=common["previous_measured_lengths_m"],
-            previous_measured_lengths_m=state.previous_measured_lengths_m,
-            panic=bool(inputs.panic),
-        ),
+        built(SafetyInputs, {
+            "command": pq,
+            "previous_leg_lengths_m": state.command_lengths_m,
+            "active_command_lengths_m": legs.lengths_from_counts(geom, state.leg_command),
+            "measured_lengths_m": common["previous_measured_lengths_m"],
+            "previous_measured_lengths_m": state.previous_measured_lengths_m,
+            "panic": bool(inputs.panic),
+        }),
         params.period_s,
     )
     if params.estimates_felt_acceleration:

@@ -25,6 +25,7 @@ from .. import frames
 from ..arrays import freeze, read_only
 from . import admittance as adm
 from .emulation import augmented_modal_mass, robot_rigid_body
+from .records import built
 from .trajectory import TrajectorySample, evaluate
 
 __all__ = ["MODES", "Command", "mode_of", "admittance_for", "joint_angles"]
@@ -107,9 +108,9 @@ def _admittance_sample(params, out: adm.AdmittanceOutputs) -> TrajectorySample:
     # frames.twist_from_pose_rates and twist_dot_from_pose_accels on the same floats, the
     # pose's trigonometry once (every control step)
     twist, twist_dot = frames.twist_and_twist_dot_lists(pose.tolist(), out.xd.tolist(), out.xdd.tolist())
-    return TrajectorySample(
-        time_s=0.0, pose=freeze(pose), pose_rates=out.xd, pose_accels=out.xdd,
-        twist=freeze(np.array(twist)), twist_dot=freeze(np.array(twist_dot)))
+    return built(TrajectorySample, {
+        "time_s": 0.0, "pose": freeze(pose), "pose_rates": out.xd, "pose_accels": out.xdd,
+        "twist": freeze(np.array(twist)), "twist_dot": freeze(np.array(twist_dot))})
 
 
 def admittance_for(params, state, q) -> tuple:

@@ -56,6 +56,7 @@ import numpy as np
 
 from ..stewart.kinematics import KinematicsError, safety_quantities_lists
 from .limits import SafetyLimits, derive_limits, saturation_error_counts, saturation_speeds_m_s
+from .records import built
 
 __all__ = [
     "SafetyCode",
@@ -168,11 +169,15 @@ def pose_quantities(geom, pose) -> PoseQuantities:
         values = safety_quantities_lists(geom, pose)
     except (KinematicsError, FloatingPointError, ArithmeticError) as exc:
         return PoseQuantities(pose, False, None, None, None, None, f"kinematics failed: {exc}")
-    if not all(all(map(math.isfinite, v)) for v in values):
+    lengths, uj, sj, dist = values
+    if not all(map(math.isfinite, lengths + uj + sj + dist)):
         return PoseQuantities(pose, False, None, None, None, None, "kinematics not finite")
     # read-only arrays of their own: the controller hands them on without a copy
     arrays = (pose, *map(_frozen, values))
-    return PoseQuantities(pose, True, *arrays[1:], floats=(arrays, (pose_floats, *values)))
+    return built(PoseQuantities, {
+        "pose": pose, "ok": True, "leg_lengths_m": arrays[1], "universal_rad": arrays[2],
+        "spherical_rad": arrays[3], "adjacent_distances_m": arrays[4], "error": "",
+        "floats": (arrays, (pose_floats, *values))})
 
 
 @dataclass(frozen=True)

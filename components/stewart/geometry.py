@@ -37,7 +37,7 @@ with platform 310/50/70/170/190/290 deg, all legs the same length at home.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -111,6 +111,9 @@ class StewartGeometry:
     leg_diameter_m: float
     source: str
     counter_bits: int = 14
+    #: base_joints as 6 rows of 3 floats (derived, not given): the kinematics' float forms
+    #: read them every control step
+    base_joint_rows: list = field(default=None, init=False, repr=False, compare=False)
 
     def __post_init__(self):
         # Frozen means frozen: a geometry shared by several components must not
@@ -121,6 +124,7 @@ class StewartGeometry:
                 raise ValueError(f"StewartGeometry.{name} must have shape {shape}, got {arr.shape}")
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
+        object.__setattr__(self, "base_joint_rows", self.base_joints.tolist())
 
     @property
     def leg_scale_m(self) -> float:

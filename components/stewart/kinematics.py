@@ -746,7 +746,7 @@ def adjacent_leg_distances(geom: PlatformGeometry, pose) -> np.ndarray:
     so entry 5 is legs 6 and 1); each leg is the segment from B_i to p + R P_i.
     """
     _, _, l = _legs(geom, pose)
-    return np.array(_adjacent_distances_of(geom.base_joints.tolist(), l.tolist()))
+    return np.array(_adjacent_distances_of(_base_rows(geom), l.tolist()))
 
 
 def _adjacent_distances_of(B: list, d: list) -> list:
@@ -756,7 +756,14 @@ def _adjacent_distances_of(B: list, d: list) -> list:
     plain floats pair by pair (:func:`_segment_distance`): for six pairs that costs less
     than segment_distances' numpy calls on (6,) arrays (the controller runs it every step).
     """
-    return [_segment_distance(B[i], d[i], B[(i + 1) % 6], d[(i + 1) % 6]) for i in range(6)]
+    return [_segment_distance(B[i], d[i], B[i + 1], d[i + 1]) for i in range(5)] + [_segment_distance(B[5], d[5], B[0], d[0])]
+
+
+def _base_rows(geom: PlatformGeometry) -> list:
+    """B_i as 6 rows of 3 floats: the geometry's own (StewartGeometry.base_joint_rows), or made
+    from its array for any other platform geometry."""
+    rows = getattr(geom, "base_joint_rows", None)
+    return geom.base_joints.tolist() if rows is None else rows
 
 
 def _segment_distance(p1, d1, p2, d2) -> float:
@@ -822,5 +829,5 @@ def safety_quantities_lists(geom: PlatformGeometry, pose) -> tuple[list, list, l
     legs = l.tolist()       # the rest on floats, see _joint_angles_of
     L = _lengths_of(legs)
     uj, sj = _joint_angles_of(R, legs, L)
-    dist = _adjacent_distances_of(geom.base_joints.tolist(), legs)
+    dist = _adjacent_distances_of(_base_rows(geom), legs)
     return L, uj, sj, dist
