@@ -753,10 +753,45 @@ def _adjacent_distances_of(B: list, d: list) -> list:
     """:func:`adjacent_leg_distances` (as a list) from the base joints B_i and legs l_i (3 floats each).
 
     :func:`segment_distances` for segment i = B_i -> B_i + l_i against segment i+1, on
-    plain floats pair by pair (:func:`_segment_distance`): for six pairs that costs less
-    than segment_distances' numpy calls on (6,) arrays (the controller runs it every step).
+    plain floats pair by pair: for six pairs that costs less than segment_distances' numpy
+    calls on (6,) arrays (the controller runs it every step). Per pair, segment_distances'
+    formulas and branches (Ericson, sec. 5.1.9), written out in one loop (a call and a clip
+    call per pair cost as much as the arithmetic); both segments must have non-zero length
+    (ZeroDivisionError otherwise).
     """
-    return [_segment_distance(B[i], d[i], B[i + 1], d[i + 1]) for i in range(5)] + [_segment_distance(B[5], d[5], B[0], d[0])]
+    out = []
+    for i in range(6):
+        j = i + 1 if i < 5 else 0
+        p1x, p1y, p1z = B[i]
+        p2x, p2y, p2z = B[j]
+        ux, uy, uz = d[i]
+        vx, vy, vz = d[j]
+        rx, ry, rz = p1x - p2x, p1y - p2y, p1z - p2z
+        a = ux * ux + uy * uy + uz * uz
+        e = vx * vx + vy * vy + vz * vz
+        f = vx * rx + vy * ry + vz * rz
+        c = ux * rx + uy * ry + uz * rz
+        b = ux * vx + uy * vy + uz * vz
+        denom = a * e - b * b
+        # Parallel segments (denom ~ 0): any s works; take s = 0 and let t clamp.
+        if denom <= 1e-14 * a * e:
+            s = 0.0
+        else:                               # clamped to [0, 1]; NaN stays NaN (as np.clip)
+            s = (b * f - c * e) / denom
+            s = 0.0 if s < 0.0 else 1.0 if s > 1.0 else s
+        t = (b * s + f) / e
+        # t outside [0, 1]: clamp it and take the s closest to that end
+        if t < 0.0:
+            s, t = -c / a, 0.0
+            s = 0.0 if s < 0.0 else 1.0 if s > 1.0 else s
+        elif t > 1.0:
+            s, t = (b - c) / a, 1.0
+            s = 0.0 if s < 0.0 else 1.0 if s > 1.0 else s
+        dx = (p1x + ux * s) - (p2x + vx * t)
+        dy = (p1y + uy * s) - (p2y + vy * t)
+        dz = (p1z + uz * s) - (p2z + vz * t)
+        out.append(math.sqrt(dx * dx + dy * dy + dz * dz))
+    return out
 
 
 def _base_rows(geom: PlatformGeometry) -> list:
@@ -764,42 +799,6 @@ def _base_rows(geom: PlatformGeometry) -> list:
     from its array for any other platform geometry."""
     rows = getattr(geom, "base_joint_rows", None)
     return geom.base_joints.tolist() if rows is None else rows
-
-
-def _segment_distance(p1, d1, p2, d2) -> float:
-    """Minimum distance between segments p1 -> p1 + d1 and p2 -> p2 + d2 (3 floats each).
-
-    :func:`segment_distances`' formulas and branches (Ericson, sec. 5.1.9) for one pair;
-    both segments must have non-zero length (ZeroDivisionError otherwise).
-    """
-    p1x, p1y, p1z = p1
-    p2x, p2y, p2z = p2
-    ux, uy, uz = d1
-    vx, vy, vz = d2
-    rx, ry, rz = p1x - p2x, p1y - p2y, p1z - p2z
-    a = ux * ux + uy * uy + uz * uz
-    e = vx * vx + vy * vy + vz * vz
-    f = vx * rx + vy * ry + vz * rz
-    c = ux * rx + uy * ry + uz * rz
-    b = ux * vx + uy * vy + uz * vz
-    denom = a * e - b * b
-    # Parallel segments (denom ~ 0): any s works; take s = 0 and let t clamp.
-    s = 0.0 if denom <= 1e-14 * a * e else _unit_clip((b * f - c * e) / denom)
-    t = (b * s + f) / e
-    # t outside [0, 1]: clamp it and take the s closest to that end
-    if t < 0.0:
-        s, t = _unit_clip(-c / a), 0.0
-    elif t > 1.0:
-        s, t = _unit_clip((b - c) / a), 1.0
-    dx = (p1x + ux * s) - (p2x + vx * t)
-    dy = (p1y + uy * s) - (p2y + vy * t)
-    dz = (p1z + uz * s) - (p2z + vz * t)
-    return math.sqrt(dx * dx + dy * dy + dz * dz)
-
-
-def _unit_clip(x: float) -> float:
-    """x clamped to [0, 1]; NaN stays NaN (as np.clip)."""
-    return 0.0 if x < 0.0 else 1.0 if x > 1.0 else x
 
 
 def safety_quantities(geom: PlatformGeometry, pose) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
