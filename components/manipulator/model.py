@@ -633,7 +633,8 @@ def mass_properties_floats(model: RobotModel, q, cache=None):
     only on q_{k+1}..q_n, so joints that hold keep theirs: with ``cache`` from the
     previous call only the composites beyond the last joint that moved are recomputed
     (for a robot turning its waist, one joint of six), with the same operations, so the
-    results do not depend on the cache.
+    results do not depend on the cache; when no joint moved, the previous results are
+    returned as they are (what the same operations on the same composite give).
 
     Parameters
     ----------
@@ -652,16 +653,18 @@ def mass_properties_floats(model: RobotModel, q, cache=None):
     inertia : tuple of 6 floats
         (Ixx, Iyy, Izz, Ixy, Ixz, Iyz) about ``com``, axes of {F}, kg m^2.
     cache : tuple
-        (model, q, composites) for the next call.
+        (model, q, composites, (mass, com, inertia)) for the next call.
     """
     own, joints, base, mass = model._mp
     n = len(joints)
     q = tuple(q)
     if cache is not None and cache[0] is model:
-        _, qc, comps = cache
+        _, qc, comps, previous = cache
         k = n
         while k > 0 and q[k - 1] == qc[k - 1]:
             k -= 1
+        if k == 0:                  # no joint moved: the composites and what follows hold
+            return (*previous, cache)
         comps = list(comps)
     else:
         k = n
@@ -694,7 +697,8 @@ def mass_properties_floats(model: RobotModel, q, cache=None):
     # about the centre of mass: minus M (|c|^2 E - c c^T)
     inertia = (a - mass * (cy * cy + cz * cz), b - mass * (cx * cx + cz * cz), c - mass * (cx * cx + cy * cy),
                d + mass * cx * cy, e + mass * cx * cz, f + mass * cy * cz)
-    return mass, (cx, cy, cz), inertia, (model, q, tuple(comps))
+    com = (cx, cy, cz)
+    return mass, com, inertia, (model, q, tuple(comps), (mass, com, inertia))
 
 
 def mass_properties(model: RobotModel, q):
