@@ -637,9 +637,11 @@ def outputs(params: AdmittanceParams, state: AdmittanceState, W) -> AdmittanceOu
     """
     s = state.s
     W = np.asarray(W, dtype=float)
-    # the products are new arrays of these outputs alone: frozen in place, not copied
-    return built(AdmittanceOutputs, {"x": freeze(params.Cx @ s), "xd": freeze(params.Cv @ s),
-                                     "xdd": freeze(params.Ca @ s + params.Da @ W)})
+    # the products are new arrays of these outputs alone: frozen in place, not copied.
+    # ndarray.dot, not @: the same BLAS product (the same bits) at half matmul's cost per
+    # call on these small matrices (every control step)
+    return built(AdmittanceOutputs, {"x": freeze(params.Cx.dot(s)), "xd": freeze(params.Cv.dot(s)),
+                                     "xdd": freeze(params.Ca.dot(s) + params.Da.dot(W))})
 
 
 def step(params: AdmittanceParams, state: AdmittanceState, inputs: AdmittanceInputs,
@@ -674,7 +676,8 @@ def step(params: AdmittanceParams, state: AdmittanceState, inputs: AdmittanceInp
     W = np.asarray(inputs.wrench, dtype=float).reshape(-1)
     if W.shape != (6,):
         raise ValueError(f"admittance wrench must have 6 entries, got shape {W.shape}")
-    new = built(AdmittanceState, {"s": freeze(params.phi @ state.s + params.Gamma @ W)})
+    # ndarray.dot for @, as in outputs()
+    new = built(AdmittanceState, {"s": freeze(params.phi.dot(state.s) + params.Gamma.dot(W))})
     return new, outputs(params, new, W)
 
 

@@ -42,7 +42,8 @@ def wrenches(params, state, inputs, W_S: np.ndarray) -> dict:
     measured, static = np.array(measured_t), np.array(static_t)
     dynamic = np.array(list(map(operator.sub, measured_t, static_t)))     # measured - static
     if params.estimates_felt_acceleration:
-        felt = (params.platform_response.C @ state.felt_filter)[0]     # the acceleration felt at t_n
+        # ndarray.dot for @ in the filters: the same BLAS products at half the cost per call
+        felt = params.platform_response.C.dot(state.felt_filter)[0]     # the acceleration felt at t_n
     if params._plates is not None:
         dynamic = dynamic + plates_compensation(params._plates, pose, state.command_twist, felt)
     if params.compensate_robot:
@@ -63,14 +64,14 @@ def felt_at_rest(params) -> np.ndarray | None:
 def felt_after(params, state) -> np.ndarray:
     """The felt-acceleration filter at t_{n+1}: the command in force over [t_n, t_{n+1})
     drives the estimate."""
-    return read_only(params.platform_response.A @ state.felt_filter
+    return read_only(params.platform_response.A.dot(state.felt_filter)
                      + params.platform_response.B * state.command_twist_dot)
 
 
 def predicted_pose(params, state) -> np.ndarray:
     """The predicted actual pose at t_n (``pose_response``'s output: the command's deviation
     from home through the model of the legs and the sensor's filter)."""
-    return np.asarray(params.geometry.home_pose, dtype=float) + (params.pose_response.C @ state.pose_filter)[0]
+    return np.asarray(params.geometry.home_pose, dtype=float) + params.pose_response.C.dot(state.pose_filter)[0]
 
 
 def pose_filter_at(params, pose) -> np.ndarray | None:
@@ -87,4 +88,4 @@ def pose_filter_after(params, state) -> np.ndarray:
     """The prediction's filter at t_{n+1}: the command pose in force over [t_n, t_{n+1}) drives it."""
     f = params.pose_response
     u = np.asarray(state.command_pose, dtype=float) - np.asarray(params.geometry.home_pose, dtype=float)
-    return read_only(f.A @ state.pose_filter + f.B * u)
+    return read_only(f.A.dot(state.pose_filter) + f.B * u)

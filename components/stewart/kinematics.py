@@ -149,7 +149,9 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 def _legs(geom: PlatformGeometry, pose):
     """R (3,3), r_i = R P_i (6,3) and l_i (6,3) for a pose."""
     R = rotation_xyz(pose[3:6])
-    r = geom.platform_joints @ R.T
+    # ndarray.dot: @'s BLAS product (the same bits) at half its cost per call on a (6,3)
+    # by (3,3) product (the controller's every step)
+    r = geom.platform_joints.dot(R.T)
     l = r + (np.asarray(pose[0:3], dtype=float) - geom.base_joints)
     return R, r, l
 
