@@ -70,7 +70,7 @@ from typing import Protocol
 import numpy as np
 from scipy.linalg import lapack
 
-from ..frames import euler_rate_matrix, rotation_xyz
+from ..frames import euler_rate_matrix, rotation_xyz, rotation_xyz_rows
 
 __all__ = [
     "PlatformGeometry",
@@ -154,6 +154,13 @@ def _legs(geom: PlatformGeometry, pose):
     r = geom.platform_joints.dot(R.T)
     l = r + (np.asarray(pose[0:3], dtype=float) - geom.base_joints)
     return R, r, l
+
+
+def _leg_rows(geom: PlatformGeometry, pose) -> tuple[list, list]:
+    """:func:`_legs`' R as 3 rows of 3 floats and l_i as 6 rows of 3 floats (the float forms)."""
+    rows = rotation_xyz_rows(pose[3:6])
+    r = geom.platform_joints.dot(np.array(rows).T)      # as _legs (rotation_xyz is these rows)
+    return rows, (r + (np.asarray(pose[0:3], dtype=float) - geom.base_joints)).tolist()
 
 
 def leg_vectors(geom: PlatformGeometry, pose) -> np.ndarray:
@@ -666,12 +673,13 @@ def joint_angles(geom: PlatformGeometry, pose) -> tuple[np.ndarray, np.ndarray]:
     """
     R, _, l = _legs(geom, pose)
     legs = l.tolist()
-    uj, sj = _joint_angles_of(R, legs, _lengths_of(legs))
+    uj, sj = _joint_angles_of(R[:, 2].tolist(), legs, _lengths_of(legs))
     return np.array(uj), np.array(sj)
 
 
-def _joint_angles_of(R: np.ndarray, legs: list, L: list) -> tuple[list, list]:
-    """:func:`joint_angles` (as lists) from a pose's R, its legs l_i and lengths L_i (floats).
+def _joint_angles_of(normal: list, legs: list, L: list) -> tuple[list, list]:
+    """:func:`joint_angles` (as lists) from a pose's platform normal R e_z (3 floats), its legs
+    l_i and lengths L_i (floats).
 
     On plain floats, leg by leg: six legs' worth of arithmetic costs less in Python
     than the dozens of numpy calls it takes on (6,) arrays (the controller runs this
@@ -679,7 +687,7 @@ def _joint_angles_of(R: np.ndarray, legs: list, L: list) -> tuple[list, list]:
     the common factor 1/L cancels in atan2 (one rounding fewer). A leg of zero or
     undefined length has no direction: its angles are NaN.
     """
-    nx, ny, nz = R[:, 2].tolist()
+    nx, ny, nz = normal
     uj, sj = [], []
     for (lx, ly, lz), Li in zip(legs, L):
         if not Li > 0.0:
@@ -696,7 +704,12 @@ def _joint_angles_of(R: np.ndarray, legs: list, L: list) -> tuple[list, list]:
 def _lengths_of(legs: list) -> list:
     """|l_i| of legs given as 3 floats each: np.sqrt(np.sum(l * l, axis=1))'s values (a sum
     of three is ((x + y) + z) there too, and both square roots are correctly rounded)."""
-    return [math.sqrt(x * x + y * y + z * z) for x, y, z in legs]
+    return list(map(math.sqrt, _squared_lengths(legs)))
+
+
+def _squared_lengths(legs: list) -> list:
+    """|l_i|^2 of legs given as 3 floats each, x x + y y + z z."""
+    return [x * x + y * y + z * z for x, y, z in legs]
 
 
 def segment_distances(p1, q1, p2, q2) -> np.ndarray:
@@ -751,7 +764,7 @@ def adjacent_leg_distances(geom: PlatformGeometry, pose) -> np.ndarray:
     return np.array(_adjacent_distances_of(_base_rows(geom), l.tolist()))
 
 
-def _adjacent_distances_of(B: list, d: list) -> list:
+def _adjacent_distances_of(B: list, d: list, squared: list | None = None) -> list:
     """:func:`adjacent_leg_distances` (as a list) from the base joints B_i and legs l_i (3 floats each).
 
     :func:`segment_distances` for segment i = B_i -> B_i + l_i against segment i+1, on
@@ -759,8 +772,11 @@ def _adjacent_distances_of(B: list, d: list) -> list:
     calls on (6,) arrays (the controller runs it every step). Per pair, segment_distances'
     formulas and branches (Ericson, sec. 5.1.9), written out in one loop (a call and a clip
     call per pair cost as much as the arithmetic); both segments must have non-zero length
-    (ZeroDivisionError otherwise).
+    (ZeroDivisionError otherwise). ``squared``: the legs' |l_i|^2 (:func:`_squared_lengths`,
+    the values the pair's a and e are), when the caller has them.
     """
+    if squared is None:
+        squared = _squared_lengths(d)
     out = []
     for i in range(6):
         j = i + 1 if i < 5 else 0
@@ -769,8 +785,7 @@ def _adjacent_distances_of(B: list, d: list) -> list:
         ux, uy, uz = d[i]
         vx, vy, vz = d[j]
         rx, ry, rz = p1x - p2x, p1y - p2y, p1z - p2z
-        a = ux * ux + uy * uy + uz * uz
-        e = vx * vx + vy * vy + vz * vz
+        a, e = squared[i], squared[j]       # ux ux + uy uy + uz uz, vx vx + ...
         f = vx * rx + vy * ry + vz * rz
         c = ux * rx + uy * ry + uz * rz
         b = ux * vx + uy * vy + uz * vz
@@ -826,9 +841,9 @@ def safety_quantities(geom: PlatformGeometry, pose) -> tuple[np.ndarray, np.ndar
 def safety_quantities_lists(geom: PlatformGeometry, pose) -> tuple[list, list, list, list]:
     """:func:`safety_quantities` as four lists of 6 floats (the controller checks them on
     floats before it builds its arrays)."""
-    R, _, l = _legs(geom, pose)
-    legs = l.tolist()       # the rest on floats, see _joint_angles_of
-    L = _lengths_of(legs)
-    uj, sj = _joint_angles_of(R, legs, L)
-    dist = _adjacent_distances_of(_base_rows(geom), legs)
+    R, legs = _leg_rows(geom, pose)       # the rest on floats, see _joint_angles_of
+    squared = _squared_lengths(legs)
+    L = list(map(math.sqrt, squared))   # _lengths_of
+    uj, sj = _joint_angles_of([R[0][2], R[1][2], R[2][2]], legs, L)
+    dist = _adjacent_distances_of(_base_rows(geom), legs, squared)
     return L, uj, sj, dist
