@@ -445,7 +445,7 @@ def _measured(params: ControllerParams, state: ControllerState, inputs: Controll
     """The state fields of what the step measures from the inputs sampled at t_n: the legs,
     the wrenches (with force parameters and A/D counts), the calibration's samples."""
     measured = freeze(legs.lengths_from_counts(params.geometry, inputs.leg_counts))
-    common = dict(n=state.n + 1, previous_measured_lengths_m=measured)
+    common = {"n": state.n + 1, "previous_measured_lengths_m": measured}
     if params.force is not None and inputs.adc_counts is not None:
         W_S = measurement.sensor_wrench(params, inputs.adc_counts)
         common["wrench_measured_S"] = W_S

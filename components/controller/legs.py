@@ -57,4 +57,11 @@ def lengths_from_counts(geom, counts) -> np.ndarray:
     -------
     lengths_m : ndarray, (6,), m
     """
-    return geom.leg_offset_m + np.asarray(counts, dtype=float) * geom.leg_scale_m
+    c = np.asarray(counts, dtype=float)
+    if c.ndim == 1:
+        # offset + count * scale per leg on Python floats: numpy's values (one rounding per
+        # operation either way) without its cost per call on a scalar and a (6,) array
+        # (the controller converts twice every step)
+        offset, scale = geom.leg_offset_m, geom.leg_scale_m
+        return np.array([offset + v * scale for v in c.tolist()])
+    return geom.leg_offset_m + c * geom.leg_scale_m

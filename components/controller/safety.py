@@ -54,6 +54,7 @@ from enum import IntEnum
 
 import numpy as np
 
+from ..arrays import shared_read_only
 from ..stewart.kinematics import KinematicsError, safety_quantities_lists
 from .limits import SafetyLimits, derive_limits, saturation_error_counts, saturation_speeds_m_s
 from .records import built
@@ -156,7 +157,10 @@ def pose_quantities(geom, pose) -> PoseQuantities:
     -------
     PoseQuantities
     """
-    pose = np.array(pose, dtype=float).reshape(6)
+    # a read-only (6,) float array of its own is kept as it is (the command a mode made), any
+    # other pose copied
+    pose = shared_read_only(pose) if pose.__class__ is np.ndarray and pose.shape == (6,) else \
+        np.array(pose, dtype=float).reshape(6)
     pose_floats = pose.tolist()
     if not all(map(math.isfinite, pose_floats)):
         return PoseQuantities(pose, False, None, None, None, None, f"pose not finite: {pose_floats}")
