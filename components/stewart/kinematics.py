@@ -70,7 +70,7 @@ from typing import Protocol
 import numpy as np
 from scipy.linalg import lapack
 
-from ..frames import euler_rate_matrix, rotation_xyz
+from ..frames import euler_rate_matrix, rotation_xyz, rotation_xyz_rows
 
 __all__ = [
     "PlatformGeometry",
@@ -149,9 +149,18 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 def _legs(geom: PlatformGeometry, pose):
     """R (3,3), r_i = R P_i (6,3) and l_i (6,3) for a pose."""
     R = rotation_xyz(pose[3:6])
-    r = geom.platform_joints @ R.T
+    # ndarray.dot: @'s BLAS product (the same bits) at half its cost per call on a (6,3)
+    # by (3,3) product (the controller's every step)
+    r = geom.platform_joints.dot(R.T)
     l = r + (np.asarray(pose[0:3], dtype=float) - geom.base_joints)
     return R, r, l
+
+
+def _leg_rows(geom: PlatformGeometry, pose) -> tuple[list, list]:
+    """:func:`_legs`' R as 3 rows of 3 floats and l_i as 6 rows of 3 floats (the float forms)."""
+    rows = rotation_xyz_rows(pose[3:6])
+    r = geom.platform_joints.dot(np.array(rows).T)      # as _legs (rotation_xyz is these rows)
+    return rows, (r + (np.asarray(pose[0:3], dtype=float) - geom.base_joints)).tolist()
 
 
 def leg_vectors(geom: PlatformGeometry, pose) -> np.ndarray:
@@ -664,12 +673,13 @@ def joint_angles(geom: PlatformGeometry, pose) -> tuple[np.ndarray, np.ndarray]:
     """
     R, _, l = _legs(geom, pose)
     legs = l.tolist()
-    uj, sj = _joint_angles_of(R, legs, _lengths_of(legs))
+    uj, sj = _joint_angles_of(R[:, 2].tolist(), legs, _lengths_of(legs))
     return np.array(uj), np.array(sj)
 
 
-def _joint_angles_of(R: np.ndarray, legs: list, L: list) -> tuple[list, list]:
-    """:func:`joint_angles` (as lists) from a pose's R, its legs l_i and lengths L_i (floats).
+def _joint_angles_of(normal: list, legs: list, L: list) -> tuple[list, list]:
+    """:func:`joint_angles` (as lists) from a pose's platform normal R e_z (3 floats), its legs
+    l_i and lengths L_i (floats).
 
     On plain floats, leg by leg: six legs' worth of arithmetic costs less in Python
     than the dozens of numpy calls it takes on (6,) arrays (the controller runs this
@@ -677,7 +687,7 @@ def _joint_angles_of(R: np.ndarray, legs: list, L: list) -> tuple[list, list]:
     the common factor 1/L cancels in atan2 (one rounding fewer). A leg of zero or
     undefined length has no direction: its angles are NaN.
     """
-    nx, ny, nz = R[:, 2].tolist()
+    nx, ny, nz = normal
     uj, sj = [], []
     for (lx, ly, lz), Li in zip(legs, L):
         if not Li > 0.0:
@@ -694,7 +704,12 @@ def _joint_angles_of(R: np.ndarray, legs: list, L: list) -> tuple[list, list]:
 def _lengths_of(legs: list) -> list:
     """|l_i| of legs given as 3 floats each: np.sqrt(np.sum(l * l, axis=1))'s values (a sum
     of three is ((x + y) + z) there too, and both square roots are correctly rounded)."""
-    return [math.sqrt(x * x + y * y + z * z) for x, y, z in legs]
+    return list(map(math.sqrt, _squared_lengths(legs)))
+
+
+def _squared_lengths(legs: list) -> list:
+    """|l_i|^2 of legs given as 3 floats each, x x + y y + z z."""
+    return [x * x + y * y + z * z for x, y, z in legs]
 
 
 def segment_distances(p1, q1, p2, q2) -> np.ndarray:
@@ -746,53 +761,61 @@ def adjacent_leg_distances(geom: PlatformGeometry, pose) -> np.ndarray:
     so entry 5 is legs 6 and 1); each leg is the segment from B_i to p + R P_i.
     """
     _, _, l = _legs(geom, pose)
-    return np.array(_adjacent_distances_of(geom.base_joints.tolist(), l.tolist()))
+    return np.array(_adjacent_distances_of(_base_rows(geom), l.tolist()))
 
 
-def _adjacent_distances_of(B: list, d: list) -> list:
+def _adjacent_distances_of(B: list, d: list, squared: list | None = None) -> list:
     """:func:`adjacent_leg_distances` (as a list) from the base joints B_i and legs l_i (3 floats each).
 
     :func:`segment_distances` for segment i = B_i -> B_i + l_i against segment i+1, on
-    plain floats pair by pair (:func:`_segment_distance`): for six pairs that costs less
-    than segment_distances' numpy calls on (6,) arrays (the controller runs it every step).
+    plain floats pair by pair: for six pairs that costs less than segment_distances' numpy
+    calls on (6,) arrays (the controller runs it every step). Per pair, segment_distances'
+    formulas and branches (Ericson, sec. 5.1.9), written out in one loop (a call and a clip
+    call per pair cost as much as the arithmetic); both segments must have non-zero length
+    (ZeroDivisionError otherwise). ``squared``: the legs' |l_i|^2 (:func:`_squared_lengths`,
+    the values the pair's a and e are), when the caller has them.
     """
-    return [_segment_distance(B[i], d[i], B[(i + 1) % 6], d[(i + 1) % 6]) for i in range(6)]
+    if squared is None:
+        squared = _squared_lengths(d)
+    out = []
+    for i in range(6):
+        j = i + 1 if i < 5 else 0
+        p1x, p1y, p1z = B[i]
+        p2x, p2y, p2z = B[j]
+        ux, uy, uz = d[i]
+        vx, vy, vz = d[j]
+        rx, ry, rz = p1x - p2x, p1y - p2y, p1z - p2z
+        a, e = squared[i], squared[j]       # ux ux + uy uy + uz uz, vx vx + ...
+        f = vx * rx + vy * ry + vz * rz
+        c = ux * rx + uy * ry + uz * rz
+        b = ux * vx + uy * vy + uz * vz
+        denom = a * e - b * b
+        # Parallel segments (denom ~ 0): any s works; take s = 0 and let t clamp.
+        if denom <= 1e-14 * a * e:
+            s = 0.0
+        else:                               # clamped to [0, 1]; NaN stays NaN (as np.clip)
+            s = (b * f - c * e) / denom
+            s = 0.0 if s < 0.0 else 1.0 if s > 1.0 else s
+        t = (b * s + f) / e
+        # t outside [0, 1]: clamp it and take the s closest to that end
+        if t < 0.0:
+            s, t = -c / a, 0.0
+            s = 0.0 if s < 0.0 else 1.0 if s > 1.0 else s
+        elif t > 1.0:
+            s, t = (b - c) / a, 1.0
+            s = 0.0 if s < 0.0 else 1.0 if s > 1.0 else s
+        dx = (p1x + ux * s) - (p2x + vx * t)
+        dy = (p1y + uy * s) - (p2y + vy * t)
+        dz = (p1z + uz * s) - (p2z + vz * t)
+        out.append(math.sqrt(dx * dx + dy * dy + dz * dz))
+    return out
 
 
-def _segment_distance(p1, d1, p2, d2) -> float:
-    """Minimum distance between segments p1 -> p1 + d1 and p2 -> p2 + d2 (3 floats each).
-
-    :func:`segment_distances`' formulas and branches (Ericson, sec. 5.1.9) for one pair;
-    both segments must have non-zero length (ZeroDivisionError otherwise).
-    """
-    p1x, p1y, p1z = p1
-    p2x, p2y, p2z = p2
-    ux, uy, uz = d1
-    vx, vy, vz = d2
-    rx, ry, rz = p1x - p2x, p1y - p2y, p1z - p2z
-    a = ux * ux + uy * uy + uz * uz
-    e = vx * vx + vy * vy + vz * vz
-    f = vx * rx + vy * ry + vz * rz
-    c = ux * rx + uy * ry + uz * rz
-    b = ux * vx + uy * vy + uz * vz
-    denom = a * e - b * b
-    # Parallel segments (denom ~ 0): any s works; take s = 0 and let t clamp.
-    s = 0.0 if denom <= 1e-14 * a * e else _unit_clip((b * f - c * e) / denom)
-    t = (b * s + f) / e
-    # t outside [0, 1]: clamp it and take the s closest to that end
-    if t < 0.0:
-        s, t = _unit_clip(-c / a), 0.0
-    elif t > 1.0:
-        s, t = _unit_clip((b - c) / a), 1.0
-    dx = (p1x + ux * s) - (p2x + vx * t)
-    dy = (p1y + uy * s) - (p2y + vy * t)
-    dz = (p1z + uz * s) - (p2z + vz * t)
-    return math.sqrt(dx * dx + dy * dy + dz * dz)
-
-
-def _unit_clip(x: float) -> float:
-    """x clamped to [0, 1]; NaN stays NaN (as np.clip)."""
-    return 0.0 if x < 0.0 else 1.0 if x > 1.0 else x
+def _base_rows(geom: PlatformGeometry) -> list:
+    """B_i as 6 rows of 3 floats: the geometry's own (StewartGeometry.base_joint_rows), or made
+    from its array for any other platform geometry."""
+    rows = getattr(geom, "base_joint_rows", None)
+    return geom.base_joints.tolist() if rows is None else rows
 
 
 def safety_quantities(geom: PlatformGeometry, pose) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -818,9 +841,9 @@ def safety_quantities(geom: PlatformGeometry, pose) -> tuple[np.ndarray, np.ndar
 def safety_quantities_lists(geom: PlatformGeometry, pose) -> tuple[list, list, list, list]:
     """:func:`safety_quantities` as four lists of 6 floats (the controller checks them on
     floats before it builds its arrays)."""
-    R, _, l = _legs(geom, pose)
-    legs = l.tolist()       # the rest on floats, see _joint_angles_of
-    L = _lengths_of(legs)
-    uj, sj = _joint_angles_of(R, legs, L)
-    dist = _adjacent_distances_of(geom.base_joints.tolist(), legs)
+    R, legs = _leg_rows(geom, pose)       # the rest on floats, see _joint_angles_of
+    squared = _squared_lengths(legs)
+    L = list(map(math.sqrt, squared))   # _lengths_of
+    uj, sj = _joint_angles_of([R[0][2], R[1][2], R[2][2]], legs, L)
+    dist = _adjacent_distances_of(_base_rows(geom), legs, squared)
     return L, uj, sj, dist
