@@ -24,7 +24,7 @@ band's lower edge) over the residual, the
 coordinate where that band carries the most motion, and ``grows`` when that rate is
 positive and the last window's envelope above the first's, ``decays`` when both say the
 opposite, ``neither`` when they disagree (a beat, or a mode held at a floor). Where prediction and run disagree the run is the
-answer (the linear model linearises about rest with one valve gain at a time).
+answer (the linear model linearises about rest, with the switching valve's describing function).
 """
 from __future__ import annotations
 
