@@ -24,5 +24,6 @@ def collected(*args: str) -> list[str]:
 def test_study_tests_run_only_when_asked_for():
     everything = collected()
     assert STUDY not in everything and len(everything) > 1
-    assert collected("-m", "study") == [STUDY]
+    studies = collected("-m", "study")
+    assert STUDY in studies and not set(studies) & set(everything), studies
     assert STUDY not in collected("-m", "not slow")

@@ -1,7 +1,7 @@
 """Resources of many runs in one process: memory, open files and temporary folders.
 
 A long-lived process (a parameter sweep, a notebook, a server) runs scenario after
-scenario; each run must give back what it took. Measured over 500 runs of the probe
+scenario; each run must give back what it took. Measured over 200 runs of the probe
 scenario after 20 warm-up runs (which fill the process's bounded caches: the FMU's
 extraction and imported modules, regular expressions, fmpy's and importlib's lookups):
 
@@ -32,7 +32,7 @@ import pytest
 import master
 from ves_cosim import builders
 
-RUNS = 500
+RUNS = 200     # a leak at the bound grows the heap by 400 KiB over them, far above the noise
 WARM_UP = 20
 MAX_GROWTH_PER_RUN = 2048   # bytes
 
@@ -57,9 +57,15 @@ def _open_files() -> int:
     return len(os.listdir("/proc/self/fd"))
 
 
+def _tree(folder: Path) -> list[str]:
+    """Every file and folder under ``folder``, relative (the process's private temporary
+    folder, master/tempfiles.py, is made there when this test is the process's first use)."""
+    return sorted(str(p.relative_to(folder)) for p in folder.rglob("*"))
+
+
 @pytest.mark.slow
 @linux_only
-def test_500_runs_keep_memory_files_and_temporary_folders_flat(tmp_path, monkeypatch):
+def test_200_runs_keep_memory_files_and_temporary_folders_flat(tmp_path, monkeypatch):
     fmu = tmp_path / "probe.fmu"     # a copy: a rebuild of fmus/ meanwhile would be a new FMU
     shutil.copyfile(builders.ensure_built("probe", "2.0"), fmu)
     scenario = tmp_path / "probe.toml"
@@ -76,7 +82,7 @@ def test_500_runs_keep_memory_files_and_temporary_folders_flat(tmp_path, monkeyp
     for _ in range(WARM_UP):
         run()
     gc.collect()
-    files, folders, path_entries = _open_files(), sorted(os.listdir(scratch)), len(sys.path)
+    files, tree, path_entries = _open_files(), _tree(scratch), len(sys.path)
     tracemalloc.start()
     try:
         before = tracemalloc.get_traced_memory()[0]
@@ -89,6 +95,7 @@ def test_500_runs_keep_memory_files_and_temporary_folders_flat(tmp_path, monkeyp
     per_run = grown / RUNS
     assert per_run <= MAX_GROWTH_PER_RUN, f"the heap grew by {per_run:.0f} B per run"
     assert _open_files() == files
-    assert sorted(os.listdir(scratch)) == folders
-    assert all(name.startswith("ves_fmu_") for name in folders), folders
+    assert _tree(scratch) == tree
+    top = os.listdir(scratch)
+    assert all(name.startswith(("ves_fmu_", f"ves_{os.getpid()}_")) for name in top), top
     assert len(sys.path) == path_entries     # the FMU's resources folder is on it once

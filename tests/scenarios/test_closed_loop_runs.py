@@ -116,16 +116,6 @@ def test_puma_on_the_emulated_base_follows_the_monolithic_reference():
 
 
 @pytest.mark.slow
-def test_full_ves_loop_critical_mass_ratio_is_beyond_the_E14_limit():
-    # appendix E: 1 for a bare zero-order hold; the real loop low-passes the fed-back
-    # acceleration (leg servos, filters 1-3, sensor filter) and stays stable beyond it, up to
-    # a mass ratio of about 1.5 (README); the loop's mode needs 16 s to show its growth
-    analysis = load_analysis("critical_mass")
-    assert not analysis.response(1.3, 16.0)["growing"]
-    assert analysis.response(1.9, 16.0)["growing"]
-
-
-@pytest.mark.slow
 def test_with_the_plates_compensated_the_admittance_run_follows_the_free_response(tmp_path):
     """Table 4.1's mass-spring-damper released from its offset (report 4.2.2), gravity off,
     the plates' inertia compensated (controller/emulation.py): the commanded pose follows

@@ -98,10 +98,8 @@ def test_the_mode_that_grows_in_the_committed_loop_has_the_models_frequency(tmp_
 def test_the_verdicts_critical_mass_ratio_is_the_cosimulations(tmp_path):
     # table 4.1's base with gravity off: the committed loop decays at m1/m = 1.500 and grows
     # at 1.5125 (sweeps/critical_mass.toml, 16 s runs; analysis/critical_mass.py: 1.499-1.517)
-    def radius(m):
-        return _model(rigid_mass_scenario(m, folder=tmp_path / f"{m:.5f}"), SWITCHING)[1].spectral_radius() - 1.0
-
-    critical = brentq(radius, 1.0, 2.0, xtol=1e-3)
+    params, _ = loop_parameters(master.load(rigid_mass_scenario(1.0, folder=tmp_path)))
+    critical = LoopModel(params).critical_scale(SWITCHING, rel_tol=1e-4)     # x m1/m = 1.0
     low, high = COSIMULATION_BRACKET
     assert 0.95 * low <= critical <= 1.05 * high, critical
 

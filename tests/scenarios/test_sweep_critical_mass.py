@@ -43,6 +43,8 @@ def test_either_side_of_the_boundary_by_the_scripts_own_criterion(tmp_path):
     pick = [p.index for p in points if p.columns["mass_ratio"] in (1.45, 1.6)]
     rows = _run(tmp_path, "--points", ",".join(map(str, pick)))
     by = {float(r["mass_ratio"]): r for r in rows}
+    # appendix E's limit (E.14) is 1 for a bare zero-order hold; the real loop low-passes the
+    # fed-back acceleration (leg servos, filters 1-3, the sensor's filter) and is stable beyond it
     assert by[1.45]["loop_mode.growing"] == "false" and by[1.6]["loop_mode.growing"] == "true", rows
     # the script's criterion applied to the run's own results.csv: the largest rate over
     # the six coordinates, growing in any
