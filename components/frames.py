@@ -354,31 +354,27 @@ def twist_list(pose, rates: list) -> list:
 def twist_dot_list(pose, rates: list, accels: list) -> list:
     """:func:`twist_dot_from_pose_accels` on plain floats (lists of 6 floats), as
     :func:`twist_list`."""
-    ad, bd, gd = rates[3:6]
-    add, bdd, gdd = accels[3:6]
-    cb, sb, cg, sg = _e_trig(pose)
-    # omega_dot = E @ accels + Edot @ rates (euler_rate_matrix, euler_rate_matrix_dot)
-    # written out on floats, as _omega_floats
-    e_acc = _omega_floats(pose, accels[3:6])
-    edot_rates = [(-sg * cb * gd - cg * sb * bd) * ad + (-cg * gd) * bd,
-                  (cg * cb * gd - sg * sb * bd) * ad + (-sg * gd) * bd,
-                  (-cb * bd) * ad]
-    return accels[:3] + [u + v for u, v in zip(e_acc, edot_rates)]
+    return _twist_dot_of(_e_trig(pose), rates, accels)
 
 
 def twist_and_twist_dot_lists(pose, rates: list, accels: list) -> tuple[list, list]:
     """(:func:`twist_list`, :func:`twist_dot_list`) of one pose, its trigonometry computed
-    once instead of three times (the controller's admittance command, every control step);
-    the same expressions on the same floats."""
+    once (the controller's admittance command, every control step); the same expressions
+    on the same floats."""
+    trig = _e_trig(pose)
+    return rates[:3] + _omega_of(trig, rates[3:6]), _twist_dot_of(trig, rates, accels)
+
+
+def _twist_dot_of(trig, rates: list, accels: list) -> list:
+    """The twist derivative from the pose's :func:`_e_trig`: omega_dot = E @ accels +
+    Edot @ rates (euler_rate_matrix, euler_rate_matrix_dot) written out on floats."""
     ad, bd, gd = rates[3:6]
-    add, bdd, gdd = accels[3:6]
-    cb, sb, cg, sg = _e_trig(pose)
-    twist = rates[:3] + [cg * cb * ad - sg * bd, sg * cb * ad + cg * bd, gd - sb * ad]
-    e_acc = [cg * cb * add - sg * bdd, sg * cb * add + cg * bdd, gdd - sb * add]
+    cb, sb, cg, sg = trig
+    e_acc = _omega_of(trig, accels[3:6])
     edot_rates = [(-sg * cb * gd - cg * sb * bd) * ad + (-cg * gd) * bd,
                   (cg * cb * gd - sg * sb * bd) * ad + (-sg * gd) * bd,
                   (-cb * bd) * ad]
-    return twist, accels[:3] + [u + v for u, v in zip(e_acc, edot_rates)]
+    return accels[:3] + [u + v for u, v in zip(e_acc, edot_rates)]
 
 
 def _e_trig(pose) -> tuple[float, float, float, float]:
@@ -394,8 +390,13 @@ def _omega_floats(pose, rates) -> list:
     every control step, where numpy's cost per call on 3-vectors is many times the
     arithmetic.
     """
+    return _omega_of(_e_trig(pose), rates)
+
+
+def _omega_of(trig, rates) -> list:
+    """:func:`_omega_floats` from the pose's :func:`_e_trig`."""
     ad, bd, gd = rates
-    cb, sb, cg, sg = _e_trig(pose)
+    cb, sb, cg, sg = trig
     return [cg * cb * ad - sg * bd, sg * cb * ad + cg * bd, gd - sb * ad]
 
 
