@@ -145,11 +145,7 @@ def _evolved(state: "ControllerState", changes: dict) -> "ControllerState":
     ``__post_init__`` and only init fields, so replace's result is a copy of the state's
     fields with the changes; built here without replace's per-call field walk and
     keyword call (every control step)."""
-    fields = state.__dict__.copy()
-    fields.update(changes)
-    new = object.__new__(ControllerState)
-    new.__dict__ = fields
-    return new
+    return built(ControllerState, {**state.__dict__, **changes})
 
 
 def _flat(v) -> np.ndarray:
