@@ -86,11 +86,7 @@ int ves_load_geometry(const char *path, VesStewartGeometry *geom, char *msg, siz
     static const char *const WHAT = "Stewart geometry";
     memset(geom, 0, sizeof *geom);
     VesReader rd;
-    if (ves_reader_open(&rd, path, WHAT) != 0) {
-        ves_reader_finish(&rd, msg, msglen);
-        ves_reader_free(&rd);
-        return -1;
-    }
+    if (ves_reader_open(&rd, path, WHAT, msg, msglen) != 0) return -1;
     const VesToml *data = rd.root;
     /* _Reader.check_unknown */
     for (int k = 0; k < data->n; ++k) {

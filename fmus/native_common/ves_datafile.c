@@ -67,7 +67,7 @@ void ves_reader_problem(VesReader *rd, int line, const char *field, const char *
     rd->count++;
 }
 
-int ves_reader_open(VesReader *rd, const char *path, const char *what)
+int ves_reader_open(VesReader *rd, const char *path, const char *what, char *msg, size_t len)
 {
     memset(rd, 0, sizeof *rd);
     rd->path = path;
@@ -88,6 +88,8 @@ int ves_reader_open(VesReader *rd, const char *path, const char *what)
             rd->cap = n + 2;
         }
         rd->count = 1;
+        ves_reader_finish(rd, msg, len);
+        ves_reader_free(rd);
         return -1;
     }
     return 0;

@@ -26,9 +26,9 @@ typedef struct {
     VesToml *root;             /* the parsed file (owned) */
 } VesReader;
 
-/* Read and parse the file; 0 on success, -1 with the problem recorded (file not found,
- * not TOML ...): the caller then finishes at once. */
-int ves_reader_open(VesReader *rd, const char *path, const char *what);
+/* Read and parse the file; 0 on success.  On failure (file not found, not TOML ...) the
+ * DataFileError text is in msg, the reader is freed and -1 returned: the loader returns. */
+int ves_reader_open(VesReader *rd, const char *path, const char *what, char *msg, size_t len);
 void ves_reader_free(VesReader *rd);
 
 /* Record a problem of a field (line 0: none known). */

@@ -356,11 +356,7 @@ int ves_load_robot(const char *path, const char *value, const char *builtin_list
                  WHAT, path, builtin_list);
         return -1;
     }
-    if (ves_reader_open(&rd, path, WHAT) != 0) {
-        ves_reader_finish(&rd, msg, msglen);
-        ves_reader_free(&rd);
-        return -1;
-    }
+    if (ves_reader_open(&rd, path, WHAT, msg, msglen) != 0) return -1;
     const VesToml *data = rd.root;
     static const char *const top_keys[] = {"name", "description", "base", "joints", "links", "payload", NULL};
     ves_reader_unknown_keys(&rd, data, top_keys, "");
@@ -508,11 +504,7 @@ int ves_load_mounting(const char *path, VesMounting *mt, char *msg, size_t msgle
     static const char *const WHAT = "mounting file";
     memset(mt, 0, sizeof *mt);
     VesReader rd;
-    if (ves_reader_open(&rd, path, WHAT) != 0) {
-        ves_reader_finish(&rd, msg, msglen);
-        ves_reader_free(&rd);
-        return -1;
-    }
+    if (ves_reader_open(&rd, path, WHAT, msg, msglen) != 0) return -1;
     const VesToml *data = rd.root;
     static const char *const top_keys[] = {"sensor", "top_plate", "adapter_plate", "flange", NULL};
     ves_reader_unknown_keys(&rd, data, top_keys, "");

@@ -35,11 +35,7 @@ int ves_load_sensor(const char *path, VesSensorParams *p, char *msg, size_t msgl
     static const char *const WHAT = "sensor data file";
     memset(p, 0, sizeof *p);
     VesReader rd;
-    if (ves_reader_open(&rd, path, WHAT) != 0) {
-        ves_reader_finish(&rd, msg, msglen);
-        ves_reader_free(&rd);
-        return -1;
-    }
+    if (ves_reader_open(&rd, path, WHAT, msg, msglen) != 0) return -1;
     const VesToml *data = rd.root;
     /* _TABLES, in their order; _OPTIONAL_TABLES may be absent */
     static const char *const names[] = {"bridge", "amplifier", "filter", "adc", "bias", "noise", "excitation_noise",
