@@ -370,3 +370,10 @@ def tie_to_master(master_pid: int) -> None:
 if __name__ == "__main__":      # the child: python -m master.proxy FD FMU NAME LEVEL MASTER_PID
     tie_to_master(int(sys.argv[5]))
     _serve(Connection(int(sys.argv[1])), sys.argv[2], sys.argv[3], int(sys.argv[4]))
+    # End as the command line does (Python's exit handlers, flushed streams, os._exit), not
+    # through the C library's exit handlers: there pythonfmu's runtime finalises its
+    # interpreter after a C++ static destructor has freed what it reads (valgrind: an
+    # invalid read in finalizePythonInterpreter), which now and then corrupts the heap
+    # ("corrupted double-linked list" on stderr) once the instance is closed.
+    from master.process_exit import exit_now
+    exit_now(0)
