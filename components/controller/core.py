@@ -115,6 +115,7 @@ from .records import built
 from .safety import SafetyCode, SafetyInputs, check, pose_quantities
 from ..stewart.kinematics import KinematicsError, inverse_acceleration, inverse_velocity
 from . import lead as ld
+from . import identify as idf
 
 __all__ = [
     "MODES",
@@ -313,6 +314,8 @@ class ControllerState:
     lead_filter: np.ndarray | None = None
     #: with the predicted pose: the prediction's filter, one column per coordinate (n_states, 6)
     pose_filter: np.ndarray | None = None
+    #: with the lead adapted: the identifier of the legs' lag (:mod:`.identify`)
+    identify: idf.IdentifyState | None = None
     #: the robot's composite bodies of the last gravity compensation
     #: (robot.model.mass_properties_floats): the next step recomputes only those beyond the
     #: last joint that moved. A cache, not physics: the outputs do not depend on it.
@@ -362,7 +365,8 @@ def _initial_command(params: ControllerParams, q=None) -> ControllerState:
     pq, lead_filter = _shaped(params, sample, pose_quantities(geom, sample.pose), None)
     res = check(params.safety, geom, SafetyInputs(command=pq), params.period_s, only=INITIAL_CHECKS)
     if res.ok:
-        common.update(lead_filter=lead_filter, pose_filter=measurement.pose_filter_at(params, sample.pose))
+        common.update(lead_filter=lead_filter, pose_filter=measurement.pose_filter_at(params, sample.pose),
+                      identify=idf.initial_state(params.identify, pq.leg_lengths_m))
         return ControllerState(
             leg_command=read_only(legs.leg_commands(geom, pq.leg_lengths_m, params.round_commands)),
             command_lengths_m=read_only(pq.leg_lengths_m),
@@ -387,7 +391,7 @@ def _initial_command(params: ControllerParams, q=None) -> ControllerState:
     )
 
 
-def _shaped(params: ControllerParams, sample, pq, lead_filter):
+def _shaped(params: ControllerParams, sample, pq, lead_filter, gains=None):
     """The command's pose quantities with the legs the controller sends (with the lead, their
     lengths pre-shaped, :mod:`.lead`) and the lead's new low-pass state (None without it, or
     when the kinematics failed: the KINEMATICS check trips)."""
@@ -398,7 +402,7 @@ def _shaped(params: ControllerParams, sample, pq, lead_filter):
         accels = inverse_acceleration(params.geometry, sample.pose, sample.twist, sample.twist_dot)
     except KinematicsError:
         return pq, lead_filter
-    delta, new = ld.correction(params.lead, accels if lead_filter is None else lead_filter, rates, accels)
+    delta, new = ld.correction(params.lead, accels if lead_filter is None else lead_filter, rates, accels, gains)
     return replace(pq, leg_lengths_m=read_only(pq.leg_lengths_m + delta)), new
 
 
@@ -493,7 +497,8 @@ def step(params: ControllerParams, state: ControllerState, inputs: ControllerInp
 
     geom = params.geometry
     sample, fields = mode_of(params.mode).advance(params, state, inputs, common.get("wrench_dynamic"))
-    pq, lead_filter = _shaped(params, sample, pose_quantities(geom, sample.pose), state.lead_filter)
+    pq, lead_filter = _shaped(params, sample, pose_quantities(geom, sample.pose), state.lead_filter,
+                              idf.lead_gains(params.identify, state.identify))
     res = check(
         params.safety,
         geom,
@@ -512,6 +517,9 @@ def step(params: ControllerParams, state: ControllerState, inputs: ControllerInp
     if params.pose_response is not None:
         common["pose_filter"] = measurement.pose_filter_after(params, state)
     if res.ok:
+        if params.identify is not None:
+            common["identify"] = idf.step(params.identify, state.identify, state.command_lengths_m,
+                                          pq.leg_lengths_m, common["previous_measured_lengths_m"])
         new = _evolved(state, {
             "leg_command": freeze(legs.leg_commands(geom, pq.leg_lengths_m, params.round_commands)),
             "command_lengths_m": shared_read_only(pq.leg_lengths_m),

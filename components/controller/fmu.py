@@ -24,7 +24,7 @@ from ..fmu_adapter import (POSE_LABELS, POSE_RATE_UNITS, POSE_UNITS, TWIST_DOT_L
 from ..manipulator.model import PAYLOAD_DISTANCE_M
 from ..modal.structure import ModalSelection, ModalSource
 from ..stewart.fmu_support import DEFAULT_GEOMETRY, GEOMETRY_FILE, geometry_of
-from . import calibration, core, setup
+from . import calibration, core, identify, setup
 from .limits import ACTUATOR_MARGIN_M
 from .safety import CHECK_ORDER, SafetyCode
 
@@ -88,6 +88,26 @@ class Controller(CoreAdapter):
         Var("compensate.lead.limit", "real", "parameter",
             "The largest correction of one leg's command by the lead; 0: derived (the D/A saturation "
             "error at leg.kp)", "m", 0.0),
+        Var("compensate.lead.adapt", "boolean", "parameter",
+            "Identify the legs' lag from their tracking error (the sent command against the measured lengths, "
+            "per valve direction, pooled over the legs, forgetting) and adapt the lead's gains to it; the "
+            "leg model's gains over compensate.lead.adapt.tuning are the prior (beyond the report)", start=False),
+        Var("compensate.lead.adapt.tuning", "real", "parameter",
+            "The adapted lead's gains over the identified ones (the case's tuning)", "1", 1.0),
+        Var("compensate.lead.adapt.forgetting", "real", "parameter",
+            "The identifier's forgetting time", "s", 5.0),
+        Var("compensate.lead.adapt.gain_extend", "real", "output",
+            "The legs' velocity-loop gain extending as identified (before the tuning; the prior while the legs "
+            "have not moved enough; 0 without compensate.lead.adapt)", "1/s", 0.0),
+        Var("compensate.lead.adapt.gain_retract", "real", "output",
+            "The legs' velocity-loop gain retracting as identified (as compensate.lead.adapt.gain_extend)",
+            "1/s", 0.0),
+        Var("compensate.lead.adapt.lag_extend", "real", "output",
+            "The legs' lag behind the sent command extending as measured (the prior's while the legs have not "
+            "moved enough; 0 without compensate.lead.adapt)", "s", 0.0),
+        Var("compensate.lead.adapt.lag_retract", "real", "output",
+            "The legs' lag behind the sent command retracting as measured (as compensate.lead.adapt.lag_extend)",
+            "s", 0.0),
         Var("compensate.predict", "boolean", "parameter",
             "Rotate the measured and the static wrench (and the compensations') with the predicted actual pose "
             "(the command pose through the model of the legs and the sensor's filter) instead of the command pose "
@@ -249,7 +269,10 @@ class Controller(CoreAdapter):
             leg_model_delay_s=self.scalar("compensate.leg_model.delay"),
             leg_model_gains_per_s=(given("compensate.leg_model.loop_gain_extend"),
                                    given("compensate.leg_model.loop_gain_retract")),
-            lead_cutoff_hz=self.scalar("compensate.lead.cutoff"), lead_limit_m=given("compensate.lead.limit"))
+            lead_cutoff_hz=self.scalar("compensate.lead.cutoff"), lead_limit_m=given("compensate.lead.limit"),
+            lead_adapt=self.boolean("compensate.lead.adapt"),
+            lead_adapt_tuning=self.scalar("compensate.lead.adapt.tuning"),
+            lead_adapt_forgetting_s=self.scalar("compensate.lead.adapt.forgetting"))
 
     @classmethod
     def wiring_problems(cls, params: core.ControllerParams, connected_inputs) -> list[str]:
@@ -287,9 +310,15 @@ class Controller(CoreAdapter):
         super().initialize()
         for name, field, _, _ in _EFFECTIVE_LIMITS:
             self.put(f"safety.effective.{name}", getattr(self.params.safety, field))
+        self._put_identified()
+
+    def _put_identified(self) -> None:
+        for name, value in identify.report(self.params.identify, self.state.identify).items():
+            self.put(f"compensate.lead.adapt.{name}", value)
 
     def advance(self, t: float, h: float) -> None:
         super().advance(t, h)
+        self._put_identified()
         out = self.last_outputs
         if out.calibration_done and not self._written and self.string("calibration.output"):
             # the mean of the unloaded samples is the bias later runs subtract (report 2.3)

@@ -134,15 +134,16 @@ def transfer(p: LeadParams, gain_per_s: float) -> tuple[np.ndarray, np.ndarray]:
     return num, np.array([1.0, w])
 
 
-def correction(p: LeadParams, filtered, leg_rates, leg_accels) -> tuple[np.ndarray, np.ndarray]:
+def correction(p: LeadParams, filtered, leg_rates, leg_accels, gains=None) -> tuple[np.ndarray, np.ndarray]:
     """(the correction of each leg's command [m] (6,), the low-pass's new state (6,)) from the
     command's leg rates [m/s] and accelerations [m/s^2] at the step's end and the low-pass's
-    state ``filtered`` (the filtered accelerations of the step before)."""
+    state ``filtered`` (the filtered accelerations of the step before); ``gains`` (extend,
+    retract) in place of the lead's own (the identified ones, :mod:`.identify`)."""
     rates = np.asarray(leg_rates, dtype=float)
     alpha = filter_gain(p)
     acc = np.asarray(leg_accels, dtype=float)
     new = acc if alpha == 0 else alpha * np.asarray(filtered, dtype=float) + (1.0 - alpha) * acc
-    coef = {d: coefficients(p, p.gain(d)) for d in DIRECTIONS}
+    coef = {d: coefficients(p, p.gain(d) if gains is None else gains[i]) for i, d in enumerate(DIRECTIONS)}
     a1 = np.where(rates >= 0.0, coef["extend"][0], coef["retract"][0])
     a2 = np.where(rates >= 0.0, coef["extend"][1], coef["retract"][1])
     delta = np.clip(a1 * rates + a2 * new, -p.limit_m, p.limit_m)

@@ -23,6 +23,7 @@ from . import calibration as cal
 from . import force as fm
 from .emulation import plates_rigid_body
 from .gravity import GravityParams
+from .identify import IdentifyParams
 from .lead import LeadParams
 from .limits import SafetyLimits, derive_limits
 from .modes import MODES
@@ -100,6 +101,9 @@ class ControllerParams:
         actual pose, the command pose through this filter (static gain 1,
         :func:`.emulation.platform_response`), instead of the command pose; None: the command
         pose, as on the hardware.
+    identify : IdentifyParams or None
+        Adapt the lead's gains to the legs' lag identified from their tracking error
+        (:mod:`.identify`); needs the lead. None: the lead's model as given.
     admittance : AdmittanceParams or None
         Derived (not an argument): the model discretised at ``period_s``.
     """
@@ -152,6 +156,9 @@ class ControllerParams:
     # beyond the report: the wrenches rotated with the predicted actual pose; off (the command
     # pose) as on the hardware
     pose_response: object | None = None
+    # beyond the report: the lead's gains identified from the legs' tracking error (.identify);
+    # off (the lead's fixed model)
+    identify: IdentifyParams | None = None
     admittance: adm.AdmittanceParams | None = field(default=None, init=False)
     _plates: tuple | None = field(default=None, init=False, repr=False)
 
@@ -264,6 +271,8 @@ def _check_compensations(p: ControllerParams) -> None:
             raise ValueError("compensate_robot needs platform_response (emulation.platform_response)")
     if p.lead is not None and not isinstance(p.lead, LeadParams):
         raise TypeError("lead must be a LeadParams (lead.LeadParams)")
+    if p.identify is not None and (not isinstance(p.identify, IdentifyParams) or p.identify.lead != p.lead):
+        raise ValueError("identify (the lead adapted) needs the lead (lead) it was built for")
     if p.pose_response is not None and not p.measures_wrench:
         raise ValueError("the predicted pose (pose_response) rotates the measured wrench: it needs force "
                          f"measurement in a mode that measures (mode {p.mode!r})")

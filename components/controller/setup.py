@@ -27,6 +27,7 @@ from ..modal.structure import ModalSelection, ModalSource
 from ..stewart.kinematics import inverse_kinematics
 from ..stewart.mounting import load_mounting
 from . import admittance, calibration, core, emulation, force, legs
+from . import identify as identify_mod
 from . import lead as lead_mod
 from .gravity import GravityParams
 from .limits import ACTUATOR_MARGIN_M, derive_limits, saturation_error_counts
@@ -83,7 +84,9 @@ def controller_params(*, geometry, period_s: float, mode: str = "trajectory",
                       compensate_robot: bool = False, compensate_lead: bool = False,
                       compensate_predict: bool = False, leg_model_gain_scale: float = 1.0,
                       leg_model_delay_s: float = 0.0, leg_model_gains_per_s=(None, None), lead_cutoff_hz: float = LEAD_CUTOFF_HZ,
-                      lead_limit_m: float | None = None) -> core.ControllerParams:
+                      lead_limit_m: float | None = None, lead_adapt: bool = False,
+                      lead_adapt_tuning: float = 1.0,
+                      lead_adapt_forgetting_s: float = 5.0) -> core.ControllerParams:
     """The controller's parameters from plain values and data-file paths.
 
     Parameters
@@ -140,6 +143,14 @@ def controller_params(*, geometry, period_s: float, mode: str = "trajectory",
         The largest correction of one leg's command, m; None: the error at which the D/A
         saturates at ``leg_kp`` (68.9 mm at Kp 8500), so that the correction alone never asks
         for more than the valve's saturated current.
+    lead_adapt : bool
+        Identify the legs' lag from their tracking error and adapt the lead's gains to it
+        (:mod:`.identify`; needs ``compensate_lead``). The model's gains over
+        ``lead_adapt_tuning`` are the prior.
+    lead_adapt_tuning : float
+        The lead's gains over the identified ones (the case's tuning).
+    lead_adapt_forgetting_s : float
+        The identifier's forgetting time, s.
     admittance_form : str
         "auto", "modal" or "physical" (:func:`.admittance.discretize`).
     admittance_initial_velocity : array_like, (6,)
@@ -193,6 +204,10 @@ def controller_params(*, geometry, period_s: float, mode: str = "trajectory",
     legs_model = _LegModel(geometry, leg_kp, period_s, sensor_file, leg_model_gain_scale, leg_model_delay_s,
                            leg_model_gains_per_s)
     lead = legs_model.lead(lead_cutoff_hz, lead_limit_m) if compensate_lead else None
+    if lead_adapt and lead is None:
+        raise ValueError("compensate.lead.adapt adapts the lead: it needs compensate.lead")
+    identify = (identify_mod.IdentifyParams(lead, float(lead_adapt_tuning), float(lead_adapt_forgetting_s))
+                if lead_adapt else None)
     if compensate_robot:
         _check_compensate_robot(mode, emulated, robot)
     if emulated is not None and emulated.asks_for_the_rule:
@@ -218,7 +233,7 @@ def controller_params(*, geometry, period_s: float, mode: str = "trajectory",
         compensate_robot=compensate_robot,
         platform_response=(legs_model.response(compensate_robot, lead)
                            if compensate_plates or compensate_robot else None),
-        lead=lead, pose_response=legs_model.response(False, lead, pose=True) if compensate_predict else None)
+        lead=lead, identify=identify, pose_response=legs_model.response(False, lead, pose=True) if compensate_predict else None)
 
 
 def _emulated(emulated: ModalSelection | None, admittance_file: str) -> ModalSelection | None:
