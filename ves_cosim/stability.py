@@ -204,6 +204,9 @@ class Prediction:
     mass_ratio: float | None = None           #: E.20's ratio of the payload now
     period_s: float | None = None
     wall_s: float = 0.0
+    #: with the lead adapted: (extend, retract) lead gains at the identifier's convergence, 1/s
+    adapted_gains: tuple | None = None
+    adapt_tuning: float | None = None
 
     @property
     def verdict(self) -> DirectionResult | None:
@@ -253,6 +256,11 @@ class Prediction:
             out.append(f"  valve gain {label:14s} (K_L {d.gain_per_s:.3g} 1/s): least stable mode "
                        f"{d.frequency_hz:.3g} Hz, growth {d.growth_per_s:+.3g} 1/s "
                        f"(|multiplier| {d.multiplier:.5f} per period)")
+        if self.adapted_gains is not None:
+            out.append(f"  lead adapted (compensate.lead.adapt): analysed where its identification converges, "
+                       f"lead gains {self.adapted_gains[0]:.3g} / {self.adapted_gains[1]:.3g} 1/s extending / "
+                       f"retracting (the legs' own gains read through the lead's model, times the tuning "
+                       f"{self.adapt_tuning:.3g}); before it converges the lead is the leg model's")
         if self.worst_time_s is not None:
             out.append(f"  worst instant of the robot's motion: t = {self.worst_time_s:.3g} s")
         if self.critical_scale is not None:
@@ -330,7 +338,7 @@ def predict_loop(params: LoopParameters, start: float = 0.0, stop: float = 0.0, 
 
 def _predict_loop(params, start, stop, samples, instances) -> Prediction:
     from components.stability.leg_loop import ANALYSES, SWITCHING, loop_gain_per_s
-    from components.stability.ves_loop import LoopModel
+    from components.stability.ves_loop import LoopModel, analysed_lead
     t0 = time.perf_counter()
     model = LoopModel(params)
     times = _instants(params, start, stop, samples)
@@ -353,8 +361,14 @@ def _predict_loop(params, start, stop, samples, instances) -> Prediction:
                                  at_one=worst_loop.spectral_radius())
     ratio = _mass_ratio(model, worst_terms, worst_t)
     status = "unstable" if w.growth_per_s > 0.0 else "stable"
+    identify = params.controller.identify
+    adapted = None
+    if identify is not None:
+        lead = analysed_lead(params.controller, params.servo)
+        adapted = (lead.gain_extend_per_s, lead.gain_retract_per_s)
     return Prediction(status, "", instances or {}, tuple(results), worst_t if len(times) > 1 else None,
-                      scale, ratio, params.period_ticks * params.tick_s, time.perf_counter() - t0)
+                      scale, ratio, params.period_ticks * params.tick_s, time.perf_counter() - t0,
+                      adapted, None if identify is None else identify.tuning)
 
 
 def predict(scenario, samples: int = SAMPLES) -> Prediction:

@@ -56,6 +56,7 @@ from __future__ import annotations
 
 import cmath
 import math
+import dataclasses
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -65,6 +66,7 @@ from scipy.linalg import eigvals
 from ..actuators.servo import ServoParams
 from ..controller import admittance as adm
 from ..controller.core import ControllerParams
+from ..controller import identify as idf
 from ..controller import lead as ld
 from ..controller.emulation import augmented_modal_mass, robot_rigid_body
 from ..robot.core import RobotParams, outputs_at
@@ -72,6 +74,7 @@ from ..manipulator.trajectory import evaluate_floats
 from ..sensor import core as sensor_core
 from . import linearise as lin
 from .leg_loop import ANALYSES, DIRECTIONS, SWITCHING, LegLoop, leg_loop
+from ..stewart.servo_params import loop_gain_per_s
 
 __all__ = ["LoopParameters", "LinearLoop", "Mode", "LoopModel", "NotLinearisable"]
 
@@ -351,6 +354,20 @@ def _chain(legs: LegLoop, filt, robot_ticks: int, sensor_ticks: int, controller_
     return _Chain(Phi, Psi, Z, rest, n)
 
 
+def analysed_lead(c: ControllerParams, servo: ServoParams) -> ld.LeadParams | None:
+    """The lead the loop is analysed with: the controller's, or with the lead adapted
+    (:mod:`..controller.identify`) the one its estimate converges to on these legs (their own
+    loop gains, the lag it measures read through the lead's model, times the tuning). The
+    identifier's dynamics are not in the model: it forgets over seconds, slower than the
+    modes, so the loop is analysed at its end point, where a run settles once its legs have
+    moved enough; before that the lead is the model's, whose verdict the analysis without
+    adaptation gives."""
+    if c.lead is None or c.identify is None:
+        return c.lead
+    extend, retract = idf.converged_gains(c.identify, [loop_gain_per_s(servo, d) for d in idf.DIRECTIONS])
+    return dataclasses.replace(c.lead, gain_extend_per_s=extend, gain_retract_per_s=retract)
+
+
 def _lead_coefficients(lead: ld.LeadParams, analysis: str) -> tuple[float, float]:
     """The lead's (a1, a2) for a valve gain analysed. The controller switches them with the
     sign of the leg's commanded rate; in an oscillation their describing function is the
@@ -451,7 +468,7 @@ class LoopModel:
         I6 = np.eye(6)
         comp = c.estimates_felt_acceleration
         f = c.platform_response if comp else None
-        lead = c.lead
+        lead = analysed_lead(c, p.servo)
         pf = c.pose_response
         nxi, ns = 6 * ch.n, a.n_states
         layout = {"chain": slice(0, nxi), "model": slice(nxi, nxi + ns), "pose": slice(nxi + ns, nxi + ns + 6)}
