@@ -98,16 +98,16 @@ class Controller(CoreAdapter):
             "The identifier's forgetting time", "s", 5.0),
         Var("compensate.lead.adapt.gain_extend", "real", "output",
             "The legs' velocity-loop gain extending as identified (before the tuning; the prior while the legs "
-            "have not moved enough; 0 without compensate.lead.adapt)", "1/s", 0.0),
+            "have not moved enough; 0 without compensate.lead.adapt)", "1/s"),
         Var("compensate.lead.adapt.gain_retract", "real", "output",
             "The legs' velocity-loop gain retracting as identified (as compensate.lead.adapt.gain_extend)",
-            "1/s", 0.0),
+            "1/s"),
         Var("compensate.lead.adapt.lag_extend", "real", "output",
             "The legs' lag behind the sent command extending as measured (the prior's while the legs have not "
-            "moved enough; 0 without compensate.lead.adapt)", "s", 0.0),
+            "moved enough; 0 without compensate.lead.adapt)", "s"),
         Var("compensate.lead.adapt.lag_retract", "real", "output",
             "The legs' lag behind the sent command retracting as measured (as compensate.lead.adapt.lag_extend)",
-            "s", 0.0),
+            "s"),
         Var("compensate.predict", "boolean", "parameter",
             "Rotate the measured and the static wrench (and the compensations') with the predicted actual pose "
             "(the command pose through the model of the legs and the sensor's filter) instead of the command pose "
