@@ -13,13 +13,21 @@ Struct. Dyn. 2013, both of which fit the actuator's response from its own tracki
 A leg that follows a smooth command c with the response G(s) = 1 - a1 s + O(s^2) has the
 tracking error e = c - L = a1 dc/dt + b d2c/dt2 + ...; over an oscillation (or a move from rest
 to rest) the second term is orthogonal to dc/dt, so the least-squares slope of e against dc/dt
-is a1. Every control step gives, per leg, e_n = c_n - L(t_n) (the command active from t_n, the
+is a1 to first order. Every control step gives, per leg, e_n = c_n - L(t_n) (the command active from t_n, the
 length measured at t_n) and r_n = (c_{n+1} - c_{n-1}) / 2h (the centred rate of the sent
-command, at t_n). The pooled sums over the six legs, per valve direction (the sign of r: the
-valve's gain switches with the sign of its current, which for a following leg is that of its
-rate), forget exponentially with time constant ``forgetting_s``:
+command, at t_n), both low-passed at the lead's corner (:attr:`IdentifyParams.filter_gain`),
+and q the low-passed rate's own rate. The sums over the six legs, per valve direction (the sign
+of r: the valve's gain switches with the sign of its current, which for a following leg is
+that of its rate), forget exponentially with time constant ``forgetting_s``, and a1_hat is the
+coefficient of r in the least-squares fit e = a1 r + b q (q's term, orthogonal to r over whole
+cycles, is fitted so that a move's first seconds, where it is not, do not bias a1):
 
-    S_er = lambda S_er + sum e r,   S_rr = lambda S_rr + sum r^2,   a1_hat = S_er / S_rr
+    S = lambda S + sum over the legs of (r r, r q, q q, e r, e q)
+    a1_hat = (S_er S_qq - S_eq S_rq) / (S_rr S_qq - S_rq^2)
+
+Over a sine at omega the fit finds the phase lag over omega, 1/K (1 - (omega/K)^2 + ...) + T for
+a first-order loop, a little below the series' 1/K + T (3-7 % of 1/K at 0.5 Hz): the side of
+a smaller lead.
 
 Noise in r (the sensor's, through the admittance and the lead's acceleration term) sits in
 S_rr but not in S_er, so it biases a1_hat low: towards a smaller lead, the side on which the
