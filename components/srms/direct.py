@@ -28,7 +28,10 @@ class DirectResult:
 def robot_inputs(model: RobotModel, trajectory: JointTrajectory, t: float) -> plant.PlantInputs:
     """The robot on a still base at time t: its wrench on the flange and its mass
     properties, in the flange frame (= {E}), gravity off."""
-    q, qd, qdd = evaluate(trajectory, t)
+    return _inputs_at(model, *evaluate(trajectory, t))
+
+
+def _inputs_at(model: RobotModel, q, qd, qdd) -> plant.PlantInputs:
     _, wrench = newton_euler(model, q, qd, qdd, np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3))
     m, c, inertia = mass_properties(model, q)
     return plant.PlantInputs(np.asarray(wrench, dtype=float), m, c,
@@ -41,10 +44,17 @@ def simulate(params: plant.PlantParams, model: RobotModel, trajectory: JointTraj
     """Run the direct simulation with step ``h`` [s] to ``t_end``, sampling every
     ``sample_every`` steps (t_k = k h from the integer k)."""
     n_steps = int(round(t_end / h))
-    state, out = plant.initial_state(params, robot_inputs(model, trajectory, 0.0))
+    joints = evaluate(trajectory, 0.0)
+    inputs = _inputs_at(model, *joints)
+    state, out = plant.initial_state(params, inputs)
     times, poses, etas = [0.0], [out.pose], [out.eta]
     for k in range(n_steps):
-        state, out = plant.step(params, state, robot_inputs(model, trajectory, k * h), h)
+        now = evaluate(trajectory, k * h)
+        # the same joint angles, rates and accelerations give the same inputs: once the
+        # motion has ended (most of a run with a residual) the robot is not recomputed
+        if not all(np.array_equal(a, b) for a, b in zip(now, joints)):
+            joints, inputs = now, _inputs_at(model, *now)
+        state, out = plant.step(params, state, inputs, h)
         if (k + 1) % sample_every == 0:
             times.append((k + 1) * h)
             poses.append(out.pose)
