@@ -129,11 +129,34 @@ class PoseQuantities:
     spherical_rad: np.ndarray | None
     adjacent_distances_m: np.ndarray | None
     error: str = ""
-    #: (arrays, lists): the pose, leg lengths, joint angles and distances as the lists of
-    #: floats :func:`pose_quantities` computed them from, with the arrays made of them (the
-    #: checks compare floats, every control step); a list stands for its field while the
-    #: field is still that array (not after a ``replace``); None: the checks read the arrays
+    #: (arrays, lists): the lists of floats :func:`pose_quantities` computed the pose, leg
+    #: lengths, joint angles and distances as (in :data:`_QUANTITIES`' order), and the
+    #: read-only arrays made of them so far (None: not made yet). The checks compare the
+    #: floats (every control step); an array field is made from its list on first access
+    #: (``__getattr__``), so a step whose checks pass makes only the arrays it hands on. A
+    #: list stands for its field while the field is still that array (not after a
+    #: ``replace``); None: every field is an array, which the checks read
     floats: tuple | None = field(default=None, compare=False, repr=False)
+
+    def __getattr__(self, name: str):
+        # reached only for a field pose_quantities left to be made (fields have no class
+        # defaults but error and floats); anything else is no attribute
+        k = _QUANTITY_INDEX.get(name)
+        kept = self.__dict__.get("floats")
+        if k is None or kept is None:
+            raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+        arrays, lists = kept
+        a = arrays[k]
+        if a is None:
+            a = arrays[k] = _frozen(lists[k])
+        self.__dict__[name] = a
+        return a
+
+
+#: PoseQuantities' fields of the lists PoseQuantities.floats keeps, in their order
+_QUANTITIES = ("pose", "leg_lengths_m", "universal_rad", "spherical_rad", "adjacent_distances_m")
+_QUANTITY_INDEX = {name: k for k, name in enumerate(_QUANTITIES)}
+_UNMADE = object()
 
 
 def _frozen(values: list) -> np.ndarray:
@@ -170,18 +193,16 @@ def pose_quantities(geom, pose) -> PoseQuantities:
         # pose its numpy part, p + R P_i - B_i with the geometry's finite joints, can neither
         # overflow nor be invalid, and the rest is on Python floats, which numpy's error
         # state does not reach (a zero division raises, caught below)
-        values = safety_quantities_lists(geom, pose)
+        lengths, uj, sj, dist = safety_quantities_lists(geom, pose)
     except (KinematicsError, FloatingPointError, ArithmeticError) as exc:
         return PoseQuantities(pose, False, None, None, None, None, f"kinematics failed: {exc}")
-    lengths, uj, sj, dist = values
     if not all(map(math.isfinite, lengths + uj + sj + dist)):
         return PoseQuantities(pose, False, None, None, None, None, "kinematics not finite")
-    # read-only arrays of their own: the controller hands them on without a copy
-    arrays = (pose, *map(_frozen, values))
+    # the array fields are left to __getattr__: made (read-only, of their own, so the
+    # controller hands them on without a copy) when first read
     return built(PoseQuantities, {
-        "pose": pose, "ok": True, "leg_lengths_m": arrays[1], "universal_rad": arrays[2],
-        "spherical_rad": arrays[3], "adjacent_distances_m": arrays[4], "error": "",
-        "floats": (arrays, (pose_floats, *values))})
+        "pose": pose, "ok": True, "error": "",
+        "floats": ([pose, None, None, None, None], (pose_floats, lengths, uj, sj, dist))})
 
 
 @dataclass(frozen=True)
@@ -287,18 +308,20 @@ def _kinematics(limits, geom, inputs, period_s):
 _POSE, _LENGTHS, _UNIVERSAL, _SPHERICAL, _DISTANCES = range(5)
 
 
-def _command_floats(cmd: PoseQuantities, k: int, array) -> list:
-    """The command's field ``array`` (number ``k`` of PoseQuantities.floats) as a list of
-    floats: the one it was made from while it is still that array."""
+def _command_floats(cmd: PoseQuantities, k: int) -> list:
+    """The command's quantity number ``k`` (of PoseQuantities.floats) as a list of floats:
+    the one it was made from while the field is still that list's (made or not yet made)."""
     kept = cmd.floats
-    if kept is not None and kept[0][k] is array:
-        return kept[1][k]
-    return _floats(array)
+    if kept is not None:
+        a = cmd.__dict__.get(_QUANTITIES[k], _UNMADE)
+        if a is _UNMADE or a is kept[0][k]:
+            return kept[1][k]
+    return _floats(getattr(cmd, _QUANTITIES[k]))
 
 
 def _motion_limits(limits, geom, inputs, period_s):
     cmd = inputs.command
-    devf = list(map(float.__sub__, _command_floats(cmd, _POSE, cmd.pose), _floats(geom.home_pose)))
+    devf = list(map(float.__sub__, _command_floats(cmd, _POSE), _floats(geom.home_pose)))
     lim_m = geom.workspace_translation_m + limits.motion_tolerance_m
     lim_rad = geom.workspace_rotation_rad + limits.motion_tolerance_rad
     if _within(devf[:3], lim_m) and _within(devf[3:], lim_rad):
@@ -314,11 +337,11 @@ def _motion_limits(limits, geom, inputs, period_s):
 def _actuator_limits(limits, geom, inputs, period_s):
     if not inputs.command.ok:
         return None
-    L = inputs.command.leg_lengths_m
     lo, hi = limits.actuator_range_m(geom)
-    Lf = _command_floats(inputs.command, _LENGTHS, L)
+    Lf = _command_floats(inputs.command, _LENGTHS)
     if all(map(float(lo).__le__, Lf)) and all(map(float(hi).__ge__, Lf)):   # as _within
         return None
+    L = inputs.command.leg_lengths_m
     bad = ~((L >= lo) & (L <= hi))
     return f"leg(s) {_legs(bad)} commanded to {L[bad].tolist()} m, outside [{lo}, {hi}] m"
 
@@ -327,8 +350,8 @@ def _joint_limits(limits, geom, inputs, period_s):
     cmd = inputs.command
     if not cmd.ok:
         return None
-    uj = _command_floats(cmd, _UNIVERSAL, cmd.universal_rad)
-    sj = _command_floats(cmd, _SPHERICAL, cmd.spherical_rad)
+    uj = _command_floats(cmd, _UNIVERSAL)
+    sj = _command_floats(cmd, _SPHERICAL)
     if _within(uj, geom.universal_joint_max_rad) and _within(sj, geom.spherical_joint_max_rad):
         return None
     bu = _beyond(cmd.universal_rad, geom.universal_joint_max_rad)
@@ -341,9 +364,9 @@ def _joint_limits(limits, geom, inputs, period_s):
 def _collide(limits, geom, inputs, period_s):
     if not inputs.command.ok:
         return None
-    d = inputs.command.adjacent_distances_m
-    if all(map(float(geom.leg_diameter_m).__le__, _command_floats(inputs.command, _DISTANCES, d))):   # as _within
+    if all(map(float(geom.leg_diameter_m).__le__, _command_floats(inputs.command, _DISTANCES))):   # as _within
         return None
+    d = inputs.command.adjacent_distances_m
     bad = ~(d >= geom.leg_diameter_m)
     pairs = ", ".join(f"{i + 1}-{(i + 1) % 6 + 1}" for i in np.flatnonzero(bad))
     return f"adjacent legs {pairs} at {d[bad].tolist()} m, closer than the leg diameter {geom.leg_diameter_m} m"
@@ -352,11 +375,11 @@ def _collide(limits, geom, inputs, period_s):
 def _velocity(limits, geom, inputs, period_s):
     if not inputs.command.ok or inputs.previous_leg_lengths_m is None:
         return None
-    L = inputs.command.leg_lengths_m
-    Lf = _command_floats(inputs.command, _LENGTHS, L)
+    Lf = _command_floats(inputs.command, _LENGTHS)
     if _within(list(map(float.__sub__, Lf, _floats(inputs.previous_leg_lengths_m))),
                limits.leg_speed_limit_m_s * period_s):
         return None
+    L = inputs.command.leg_lengths_m
     step = L - np.asarray(inputs.previous_leg_lengths_m, dtype=float)
     bad = _beyond(step, limits.leg_speed_limit_m_s * period_s)
     return (f"leg(s) {_legs(bad)} commanded at {(step[bad] / period_s).tolist()} m/s, "
@@ -406,6 +429,46 @@ CHECKS = {
 _ALL_CHECKS = tuple((c, CHECKS[c]) for c in CHECK_ORDER)
 
 
+def _passes(limits, geom, inputs, period_s) -> bool:
+    """True when no check trips: every check's own comparisons on the same floats (so a NaN
+    fails here as there), in one function. The checks run every control step and nearly
+    always pass, where nine calls with their lists cost more than the comparisons; False
+    does not say which tripped (:func:`check` then runs the checks one by one)."""
+    cmd = inputs.command
+    if inputs.panic or not cmd.ok:                          # PANIC, KINEMATICS
+        return False
+    x, y, z, a, b, g = _command_floats(cmd, _POSE)          # MOTION_LIMITS
+    hx, hy, hz, ha, hb, hg = _floats(geom.home_pose)
+    lim_m = float(geom.workspace_translation_m + limits.motion_tolerance_m)
+    lim_rad = float(geom.workspace_rotation_rad + limits.motion_tolerance_rad)
+    if not (lim_m >= abs(x - hx) and lim_m >= abs(y - hy) and lim_m >= abs(z - hz)
+            and lim_rad >= abs(a - ha) and lim_rad >= abs(b - hb) and lim_rad >= abs(g - hg)):
+        return False
+    L = _command_floats(cmd, _LENGTHS)                      # ACTUATOR_LIMITS
+    lo, hi = limits.actuator_range_m(geom)
+    if not (all(map(float(lo).__le__, L)) and all(map(float(hi).__ge__, L))):
+        return False
+    if not (_within(_command_floats(cmd, _UNIVERSAL), geom.universal_joint_max_rad)     # JOINT_LIMITS
+            and _within(_command_floats(cmd, _SPHERICAL), geom.spherical_joint_max_rad)):
+        return False
+    if not all(map(float(geom.leg_diameter_m).__le__, _command_floats(cmd, _DISTANCES))):   # COLLIDE
+        return False
+    previous = inputs.previous_leg_lengths_m                # VELOCITY
+    if previous is not None and not _within(list(map(float.__sub__, L, _floats(previous))),
+                                            limits.leg_speed_limit_m_s * period_s):
+        return False
+    meas, active = inputs.measured_lengths_m, inputs.active_command_lengths_m
+    if meas is None:                                        # POSITION_ERROR and FLOW_LIMITS skipped
+        return True
+    if active is not None and not _within(_differences(active, meas), limits.position_error_limit_m):
+        return False
+    previous = inputs.previous_measured_lengths_m           # FLOW_LIMITS
+    if previous is None:
+        return True
+    area = limits.piston_area_m2
+    return _within([area * (dm / period_s) for dm in _differences(meas, previous)], limits.rated_flow_m3_s)
+
+
 def check(
     limits: SafetyLimits,
     geom,
@@ -430,6 +493,8 @@ def check(
     -------
     SafetyResult
     """
+    if only is None and _passes(limits, geom, inputs, period_s):
+        return _NOTHING_TRIPPED
     run = _ALL_CHECKS if only is None else [(c, CHECKS[c]) for c in CHECK_ORDER if c in frozenset(only)]
     found = [(c, msg) for c, check_of in run if (msg := check_of(limits, geom, inputs, period_s)) is not None]
     if not found:
