@@ -112,7 +112,7 @@ from . import legs, measurement
 from .modes import MODES, mode_of
 from .params import ControllerParams
 from .records import built
-from .safety import SafetyCode, SafetyInputs, check, pose_quantities
+from .safety import SafetyCode, SafetyInputs, check, leg_length_floats, pose_quantities
 from ..stewart.kinematics import KinematicsError, inverse_acceleration, inverse_velocity
 from . import lead as ld
 
@@ -262,13 +262,14 @@ class ControllerState:
         Step counter; the held outputs are valid from t_n = n h.
     leg_command : ndarray, (6,)
         Counts sent to the legs, active from t_n.
-    command_lengths_m : ndarray, (6,)
-        |L_i| behind ``leg_command`` (before rounding), m.
+    command_lengths_m : tuple of 6 floats
+        |L_i| behind ``leg_command`` (before rounding), m (the checks' floats, never an
+        output: no array).
     command_pose, command_twist, command_twist_dot : ndarray, (6,)
         The command valid from t_n (twist zero when tripped).
-    previous_measured_lengths_m : ndarray (6,) or None
-        Legs measured at t_{n-1} (input of the step that produced this state);
-        None before the first step.
+    previous_measured_lengths_m : tuple of 6 floats or None
+        Legs measured at t_{n-1} (input of the step that produced this state), m, as
+        ``command_lengths_m``; None before the first step.
     tripped : bool
         Latched trip.
     code : SafetyCode
@@ -287,11 +288,11 @@ class ControllerState:
 
     n: int
     leg_command: np.ndarray
-    command_lengths_m: np.ndarray
+    command_lengths_m: tuple
     command_pose: np.ndarray
     command_twist: np.ndarray
     command_twist_dot: np.ndarray
-    previous_measured_lengths_m: np.ndarray | None = None
+    previous_measured_lengths_m: tuple | None = None
     tripped: bool = False
     code: SafetyCode = SafetyCode.OK
     tripped_codes: tuple[SafetyCode, ...] = ()
@@ -365,7 +366,7 @@ def _initial_command(params: ControllerParams, q=None) -> ControllerState:
         common.update(lead_filter=lead_filter, pose_filter=measurement.pose_filter_at(params, sample.pose))
         return ControllerState(
             leg_command=read_only(legs.leg_commands(geom, pq.leg_lengths_m, params.round_commands)),
-            command_lengths_m=read_only(pq.leg_lengths_m),
+            command_lengths_m=leg_length_floats(pq),
             command_pose=read_only(sample.pose),
             command_twist=read_only(sample.twist),
             command_twist_dot=read_only(sample.twist_dot),
@@ -374,7 +375,7 @@ def _initial_command(params: ControllerParams, q=None) -> ControllerState:
     home = pose_quantities(geom, geom.home_pose)
     return ControllerState(
         leg_command=read_only(legs.leg_commands(geom, home.leg_lengths_m, params.round_commands)),
-        command_lengths_m=read_only(home.leg_lengths_m),
+        command_lengths_m=leg_length_floats(home),
         command_pose=read_only(geom.home_pose),
         command_twist=read_only(np.zeros(6)),
         command_twist_dot=read_only(np.zeros(6)),
@@ -440,7 +441,7 @@ def _needs_adc(params: ControllerParams) -> bool:
 def _measured(params: ControllerParams, state: ControllerState, inputs: ControllerInputs) -> dict:
     """The state fields of what the step measures from the inputs sampled at t_n: the legs,
     the wrenches (with force parameters and A/D counts), the calibration's samples."""
-    measured = freeze(legs.lengths_from_counts(params.geometry, inputs.leg_counts))
+    measured = legs.lengths_from_counts_tuple(params.geometry, inputs.leg_counts)
     common = {"n": state.n + 1, "previous_measured_lengths_m": measured}
     if params.force is not None and inputs.adc_counts is not None:
         W_S = measurement.sensor_wrench(params, inputs.adc_counts)
@@ -500,7 +501,7 @@ def step(params: ControllerParams, state: ControllerState, inputs: ControllerInp
         built(SafetyInputs, {
             "command": pq,
             "previous_leg_lengths_m": state.command_lengths_m,
-            "active_command_lengths_m": legs.lengths_from_counts(geom, state.leg_command),
+            "active_command_lengths_m": legs.lengths_from_counts_tuple(geom, state.leg_command),
             "measured_lengths_m": common["previous_measured_lengths_m"],
             "previous_measured_lengths_m": state.previous_measured_lengths_m,
             "panic": bool(inputs.panic),
@@ -512,9 +513,10 @@ def step(params: ControllerParams, state: ControllerState, inputs: ControllerInp
     if params.pose_response is not None:
         common["pose_filter"] = measurement.pose_filter_after(params, state)
     if res.ok:
+        lengths = leg_length_floats(pq)
         new = _evolved(state, {
-            "leg_command": freeze(legs.leg_commands(geom, pq.leg_lengths_m, params.round_commands)),
-            "command_lengths_m": shared_read_only(pq.leg_lengths_m),
+            "leg_command": freeze(legs.leg_commands(geom, lengths, params.round_commands)),
+            "command_lengths_m": lengths,
             "command_pose": shared_read_only(sample.pose),
             "command_twist": shared_read_only(sample.twist),
             "command_twist_dot": shared_read_only(sample.twist_dot),

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["leg_commands", "lengths_from_counts"]
+__all__ = ["leg_commands", "lengths_from_counts", "lengths_from_counts_tuple"]
 
 
 def leg_commands(geom, lengths_m, round_commands: bool = True) -> np.ndarray:
@@ -59,9 +59,16 @@ def lengths_from_counts(geom, counts) -> np.ndarray:
     """
     c = np.asarray(counts, dtype=float)
     if c.ndim == 1:
-        # offset + count * scale per leg on Python floats: numpy's values (one rounding per
-        # operation either way) without its cost per call on a scalar and a (6,) array
-        # (the controller converts twice every step)
-        offset, scale = geom.leg_offset_m, geom.leg_scale_m
-        return np.array([offset + v * scale for v in c.tolist()])
+        return np.array(lengths_from_counts_tuple(geom, c))
     return geom.leg_offset_m + c * geom.leg_scale_m
+
+
+def lengths_from_counts_tuple(geom, counts: np.ndarray) -> tuple:
+    """:func:`lengths_from_counts` of a (6,) float array as a tuple of floats.
+
+    offset + count * scale per leg on Python floats: numpy's values (one rounding per
+    operation either way) without its cost per call on a scalar and a (6,) array (the
+    controller converts twice every step, and compares the lengths as floats).
+    """
+    offset, scale = geom.leg_offset_m, geom.leg_scale_m
+    return tuple([offset + v * scale for v in counts.tolist()])

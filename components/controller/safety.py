@@ -68,6 +68,7 @@ __all__ = [
     "SafetyResult",
     "PoseQuantities",
     "pose_quantities",
+    "leg_length_floats",
     "check",
     "derive_limits",
     "saturation_error_counts",
@@ -213,25 +214,28 @@ class SafetyInputs:
     ----------
     command : PoseQuantities
         The new command, valid from t_{n+1}.
-    previous_leg_lengths_m : ndarray (6,) or None
+    previous_leg_lengths_m : array_like (6,) or None
         |L_i| of the command active during the step (computed at the previous
         step); None skips VELOCITY.
-    active_command_lengths_m : ndarray (6,) or None
+    active_command_lengths_m : array_like (6,) or None
         Lengths the legs are commanded to during the step (the counts sent,
         converted back, report C.13); None skips POSITION_ERROR.
-    measured_lengths_m : ndarray (6,) or None
+    measured_lengths_m : array_like (6,) or None
         Legs measured at t_n; None skips POSITION_ERROR and FLOW_LIMITS.
-    previous_measured_lengths_m : ndarray (6,) or None
+    previous_measured_lengths_m : array_like (6,) or None
         Legs measured at t_{n-1}; None skips FLOW_LIMITS.
+
+    The lengths are arrays or, as the controller keeps them, tuples of floats (a tuple is
+    taken to hold floats: the checks compare its entries as they are).
     panic : bool
         Panic button or floor mat (report C).
     """
 
     command: PoseQuantities
-    previous_leg_lengths_m: np.ndarray | None = None
-    active_command_lengths_m: np.ndarray | None = None
-    measured_lengths_m: np.ndarray | None = None
-    previous_measured_lengths_m: np.ndarray | None = None
+    previous_leg_lengths_m: np.ndarray | tuple | None = None
+    active_command_lengths_m: np.ndarray | tuple | None = None
+    measured_lengths_m: np.ndarray | tuple | None = None
+    previous_measured_lengths_m: np.ndarray | tuple | None = None
     panic: bool = False
 
 
@@ -280,7 +284,11 @@ def _differences(a, b) -> list:
     return list(map(float.__sub__, _floats(a), _floats(b)))
 
 
-def _floats(values) -> list:
+def _floats(values):
+    """values as a sequence of floats: a tuple as it is (the controller keeps its leg lengths as
+    tuples of floats, :func:`leg_length_floats`), anything else through a float array."""
+    if values.__class__ is tuple:
+        return values
     return np.asarray(values, dtype=float).tolist()
 
 
@@ -306,6 +314,12 @@ def _kinematics(limits, geom, inputs, period_s):
 
 #: PoseQuantities.floats' order
 _POSE, _LENGTHS, _UNIVERSAL, _SPHERICAL, _DISTANCES = range(5)
+
+
+def leg_length_floats(cmd: PoseQuantities) -> tuple:
+    """The leg lengths of a command whose kinematics succeeded, as a tuple of 6 floats (what
+    the controller keeps of them; the values of ``cmd.leg_lengths_m``)."""
+    return tuple(_command_floats(cmd, _LENGTHS))
 
 
 def _command_floats(cmd: PoseQuantities, k: int) -> list:
