@@ -102,6 +102,7 @@ __all__ = [
     "initial_state",
     "outputs",
     "step",
+    "held_step",
 ]
 
 #: Largest |A - A^T| / max|A| accepted as symmetric for M and K. Values typed into a
@@ -676,9 +677,21 @@ def step(params: AdmittanceParams, state: AdmittanceState, inputs: AdmittanceInp
     W = np.asarray(inputs.wrench, dtype=float).reshape(-1)
     if W.shape != (6,):
         raise ValueError(f"admittance wrench must have 6 entries, got shape {W.shape}")
-    # ndarray.dot for @, as in outputs()
-    new = built(AdmittanceState, {"s": freeze(params.phi.dot(state.s) + params.Gamma.dot(W))})
-    return new, outputs(params, new, W)
+    return held_step(params, state, W)
+
+
+def held_step(params: AdmittanceParams, state: AdmittanceState,
+              W: np.ndarray) -> tuple[AdmittanceState, AdmittanceOutputs]:
+    """:func:`step` over the period the model is discretised at, under W a (6,) float array:
+    what the controller calls every control step, where the period and the wrench are its
+    own (checked once, when its parameters were built) and step's checks repeat nothing."""
+    # ndarray.dot for @: the same BLAS products (the same bits) at half matmul's cost per call
+    # on these small matrices; the products are new arrays of these values alone, frozen in
+    # place, not copied (as in outputs())
+    s = freeze(params.phi.dot(state.s) + params.Gamma.dot(W))
+    return built(AdmittanceState, {"s": s}), built(AdmittanceOutputs, {
+        "x": freeze(params.Cx.dot(s)), "xd": freeze(params.Cv.dot(s)),
+        "xdd": freeze(params.Ca.dot(s) + params.Da.dot(W))})
 
 
 #: Report table 4.1 (4.2.2), the built-in default model; read at import (inside an FMU the

@@ -23,9 +23,11 @@ __all__ = ["sensor_wrench", "wrenches", "felt_at_rest", "felt_after", "predicted
            "pose_filter_after"]
 
 
-def sensor_wrench(params, adc_counts) -> np.ndarray:
-    """W_S = C_proc (adc - bias) from the A/D counts sampled at t_n (report C.1)."""
-    return freeze(fm.sensor_wrench(params.force, adc_counts))
+def sensor_wrench(params, adc_counts: np.ndarray) -> np.ndarray:
+    """W_S = C_proc (adc - bias) from the A/D counts sampled at t_n (report C.1): fm.sensor_wrench's
+    product without its checks of the counts, which ControllerInputs made a (6,) float array."""
+    force = params.force
+    return freeze(force.C_proc.dot(adc_counts - force.bias_counts))
 
 
 def wrenches(params, state, inputs, W_S: np.ndarray) -> dict:
@@ -36,7 +38,7 @@ def wrenches(params, state, inputs, W_S: np.ndarray) -> dict:
     pose = state.command_pose if params.pose_response is None else predicted_pose(params, state)
     # on plain floats, the pose's rotation computed once for both wrenches (every control
     # step; fm.wrench_P_to_I and static_wrench compute these values on the same floats)
-    R = frames.rotation_xyz_rows(pose[3:6])
+    R = frames.rotation_xyz_rows(pose.tolist()[3:6])
     measured_t = frames.rotate_wrench_tuple(R, fm.wrench_S_to_P_tuple(params.force, W_S.tolist()))
     static_t, gravity_cache = static_wrench_floats(params.gravity, inputs.q, R, state.gravity_cache)
     measured, static = np.array(measured_t), np.array(static_t)

@@ -74,7 +74,9 @@ class Admittance:
     @staticmethod
     def advance(params, state, inputs, wrench_dynamic) -> Command:
         admittance, admittance_q = admittance_for(params, state, inputs.q)
-        model, out = adm.step(admittance, state.model, adm.AdmittanceInputs(wrench_dynamic), params.period_s)
+        # the model is discretised at the control period, and the dynamic wrench is the (6,)
+        # array the step measured: adm.step's checks would repeat nothing
+        model, out = adm.held_step(admittance, state.model, wrench_dynamic)
         fields = dict(model=model)
         if params.compensate_robot:
             fields.update(admittance=admittance, admittance_q=admittance_q)
@@ -104,7 +106,7 @@ def mode_of(name: str):
 
 
 def _admittance_sample(params, out: adm.AdmittanceOutputs) -> TrajectorySample:
-    pose = np.asarray(params.geometry.home_pose, dtype=float) + out.x
+    pose = params.geometry.home_pose + out.x        # the geometry's home pose: a float array
     # frames.twist_from_pose_rates and twist_dot_from_pose_accels on the same floats, the
     # pose's trigonometry once (every control step)
     twist, twist_dot = frames.twist_and_twist_dot_lists(pose.tolist(), out.xd.tolist(), out.xdd.tolist())
