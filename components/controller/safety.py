@@ -158,6 +158,8 @@ class PoseQuantities:
 _QUANTITIES = ("pose", "leg_lengths_m", "universal_rad", "spherical_rad", "adjacent_distances_m")
 _QUANTITY_INDEX = {name: k for k, name in enumerate(_QUANTITIES)}
 _UNMADE = object()
+#: the fields pose_quantities leaves to be made on first read
+_MADE_ON_READ = frozenset(_QUANTITIES[1:])
 
 
 def _frozen(values: list) -> np.ndarray:
@@ -333,6 +335,15 @@ def _command_floats(cmd: PoseQuantities, k: int) -> list:
     return _floats(getattr(cmd, _QUANTITIES[k]))
 
 
+def _command_lists(cmd: PoseQuantities) -> tuple:
+    """The command's five quantities (PoseQuantities.floats' order) as lists of floats, at
+    once: the kept lists themselves while no array field has been made or replaced."""
+    kept = cmd.floats
+    if kept is not None and cmd.__dict__.keys().isdisjoint(_MADE_ON_READ):
+        return kept[1]
+    return tuple(_command_floats(cmd, k) for k in range(len(_QUANTITIES)))
+
+
 def _motion_limits(limits, geom, inputs, period_s):
     cmd = inputs.command
     devf = list(map(float.__sub__, _command_floats(cmd, _POSE), _floats(geom.home_pose)))
@@ -451,21 +462,19 @@ def _passes(limits, geom, inputs, period_s) -> bool:
     cmd = inputs.command
     if inputs.panic or not cmd.ok:                          # PANIC, KINEMATICS
         return False
-    x, y, z, a, b, g = _command_floats(cmd, _POSE)          # MOTION_LIMITS
-    hx, hy, hz, ha, hb, hg = _floats(geom.home_pose)
+    (x, y, z, a, b, g), L, uj, sj, dist = _command_lists(cmd)
+    hx, hy, hz, ha, hb, hg = _floats(geom.home_pose)        # MOTION_LIMITS
     lim_m = float(geom.workspace_translation_m + limits.motion_tolerance_m)
     lim_rad = float(geom.workspace_rotation_rad + limits.motion_tolerance_rad)
     if not (lim_m >= abs(x - hx) and lim_m >= abs(y - hy) and lim_m >= abs(z - hz)
             and lim_rad >= abs(a - ha) and lim_rad >= abs(b - hb) and lim_rad >= abs(g - hg)):
         return False
-    L = _command_floats(cmd, _LENGTHS)                      # ACTUATOR_LIMITS
-    lo, hi = limits.actuator_range_m(geom)
+    lo, hi = limits.actuator_range_m(geom)                 # ACTUATOR_LIMITS
     if not (all(map(float(lo).__le__, L)) and all(map(float(hi).__ge__, L))):
         return False
-    if not (_within(_command_floats(cmd, _UNIVERSAL), geom.universal_joint_max_rad)     # JOINT_LIMITS
-            and _within(_command_floats(cmd, _SPHERICAL), geom.spherical_joint_max_rad)):
-        return False
-    if not all(map(float(geom.leg_diameter_m).__le__, _command_floats(cmd, _DISTANCES))):   # COLLIDE
+    if not (_within(uj, geom.universal_joint_max_rad) and _within(sj, geom.spherical_joint_max_rad)):
+        return False                                        # JOINT_LIMITS
+    if not all(map(float(geom.leg_diameter_m).__le__, dist)):   # COLLIDE
         return False
     previous = inputs.previous_leg_lengths_m                # VELOCITY
     if previous is not None and not _within(list(map(float.__sub__, L, _floats(previous))),

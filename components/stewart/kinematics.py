@@ -158,9 +158,14 @@ def _legs(geom: PlatformGeometry, pose):
 
 def _leg_rows(geom: PlatformGeometry, pose) -> tuple[list, list]:
     """:func:`_legs`' R as 3 rows of 3 floats and l_i as 6 rows of 3 floats (the float forms)."""
-    rows = rotation_xyz_rows(pose[3:6])
+    p = np.asarray(pose, dtype=float).tolist()
+    rows = rotation_xyz_rows(p[3:6])
     r = geom.platform_joints.dot(np.array(rows).T)      # as _legs (rotation_xyz is these rows)
-    return rows, (r + (np.asarray(pose[0:3], dtype=float) - geom.base_joints)).tolist()
+    # r_i + (p - B_i) on floats: _legs' two array operations, the same roundings, where
+    # numpy's broadcast of p over the (6, 3) joints costs more than the 36 float operations
+    px, py, pz = p[0], p[1], p[2]
+    return rows, [[rx + (px - bx), ry + (py - by), rz + (pz - bz)]
+                  for (rx, ry, rz), (bx, by, bz) in zip(r.tolist(), _base_rows(geom))]
 
 
 def leg_vectors(geom: PlatformGeometry, pose) -> np.ndarray:
