@@ -476,21 +476,26 @@ def _passes(limits, geom, inputs, period_s) -> bool:
         return False                                        # JOINT_LIMITS
     if not all(map(float(geom.leg_diameter_m).__le__, dist)):   # COLLIDE
         return False
+    # the comparisons of _within written out on map (no Python frame per list)
     previous = inputs.previous_leg_lengths_m                # VELOCITY
-    if previous is not None and not _within(list(map(float.__sub__, L, _floats(previous))),
-                                            limits.leg_speed_limit_m_s * period_s):
+    if previous is not None and not all(map(float(limits.leg_speed_limit_m_s * period_s).__ge__,
+                                            map(abs, map(float.__sub__, L, _floats(previous))))):
         return False
-    meas, active = inputs.measured_lengths_m, inputs.active_command_lengths_m
+    meas = inputs.measured_lengths_m
     if meas is None:                                        # POSITION_ERROR and FLOW_LIMITS skipped
         return True
-    if active is not None and not _within(_differences(active, meas), limits.position_error_limit_m):
+    meas = _floats(meas)
+    active = inputs.active_command_lengths_m                # POSITION_ERROR
+    if active is not None and not all(map(float(limits.position_error_limit_m).__ge__,
+                                          map(abs, map(float.__sub__, _floats(active), meas)))):
         return False
     previous = inputs.previous_measured_lengths_m           # FLOW_LIMITS
     if previous is None:
         return True
-    area = limits.piston_area_m2
-    return _within([area * (dm / period_s) for dm in _differences(meas, previous)], limits.rated_flow_m3_s)
-
+    # area * ((meas - previous) / h) per leg, as _flow_limits
+    h, area = float(period_s), float(limits.piston_area_m2)
+    return all(map(float(limits.rated_flow_m3_s).__ge__, map(abs, map(
+        area.__mul__, map(h.__rtruediv__, map(float.__sub__, meas, _floats(previous)))))))
 
 def check(
     limits: SafetyLimits,
