@@ -41,7 +41,6 @@ def wrenches(params, state, inputs, W_S: np.ndarray) -> dict:
     R = frames.rotation_xyz_rows(pose.tolist()[3:6])
     measured_t = frames.rotate_wrench_tuple(R, fm.wrench_S_to_P_tuple(params.force, W_S.tolist()))
     static_t, gravity_cache = static_wrench_floats(params.gravity, inputs.q, R, state.gravity_cache)
-    measured, static = np.array(measured_t), np.array(static_t)
     dynamic = np.array(list(map(operator.sub, measured_t, static_t)))     # measured - static
     if params.estimates_felt_acceleration:
         # ndarray.dot for @ in the filters: the same BLAS products at half the cost per call
@@ -52,8 +51,8 @@ def wrenches(params, state, inputs, W_S: np.ndarray) -> dict:
         body = robot_rigid_body(params.gravity.robot, joint_angles(params, inputs.q),
                                 params.gravity.mounting.flange_origin_P)
         dynamic = dynamic + robot_compensation(body, pose, felt)
-    return dict(wrench_measured=freeze(measured), wrench_gravity=freeze(static),
-                wrench_dynamic=freeze(dynamic), gravity_cache=gravity_cache)
+    return {"wrench_measured": freeze(np.array(measured_t)), "wrench_gravity": freeze(np.array(static_t)),
+            "wrench_dynamic": freeze(dynamic), "gravity_cache": gravity_cache}
 
 
 def felt_at_rest(params) -> np.ndarray | None:

@@ -73,14 +73,15 @@ class Admittance:
 
     @staticmethod
     def advance(params, state, inputs, wrench_dynamic) -> Command:
-        admittance, admittance_q = admittance_for(params, state, inputs.q)
         # the model is discretised at the control period, and the dynamic wrench is the (6,)
         # array the step measured: adm.step's checks would repeat nothing
+        if not params.compensate_robot:
+            model, out = adm.held_step(params.admittance, state.model, wrench_dynamic)
+            return Command(_admittance_sample(params, out), {"model": model})
+        admittance, admittance_q = admittance_for(params, state, inputs.q)
         model, out = adm.held_step(admittance, state.model, wrench_dynamic)
-        fields = dict(model=model)
-        if params.compensate_robot:
-            fields.update(admittance=admittance, admittance_q=admittance_q)
-        return Command(_admittance_sample(params, out), fields)
+        return Command(_admittance_sample(params, out),
+                       {"model": model, "admittance": admittance, "admittance_q": admittance_q})
 
 
 class Hold:

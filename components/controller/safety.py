@@ -457,8 +457,9 @@ _ALL_CHECKS = tuple((c, CHECKS[c]) for c in CHECK_ORDER)
 def _passes(limits, geom, inputs, period_s) -> bool:
     """True when no check trips: every check's own comparisons on the same floats (so a NaN
     fails here as there), in one function. The checks run every control step and nearly
-    always pass, where nine calls with their lists cost more than the comparisons; False
-    does not say which tripped (:func:`check` then runs the checks one by one)."""
+    always pass, where nine calls with their lists cost more than the comparisons (_within's
+    written out on map chains: no Python frame per list); False does not say which tripped
+    (:func:`check` then runs the checks one by one)."""
     cmd = inputs.command
     if inputs.panic or not cmd.ok:                          # PANIC, KINEMATICS
         return False
@@ -472,11 +473,11 @@ def _passes(limits, geom, inputs, period_s) -> bool:
     lo, hi = limits.actuator_range_m(geom)                 # ACTUATOR_LIMITS
     if not (all(map(float(lo).__le__, L)) and all(map(float(hi).__ge__, L))):
         return False
-    if not (_within(uj, geom.universal_joint_max_rad) and _within(sj, geom.spherical_joint_max_rad)):
-        return False                                        # JOINT_LIMITS
+    if not (all(map(float(geom.universal_joint_max_rad).__ge__, map(abs, uj)))      # JOINT_LIMITS
+            and all(map(float(geom.spherical_joint_max_rad).__ge__, map(abs, sj)))):
+        return False
     if not all(map(float(geom.leg_diameter_m).__le__, dist)):   # COLLIDE
         return False
-    # the comparisons of _within written out on map (no Python frame per list)
     previous = inputs.previous_leg_lengths_m                # VELOCITY
     if previous is not None and not all(map(float(limits.leg_speed_limit_m_s * period_s).__ge__,
                                             map(abs, map(float.__sub__, L, _floats(previous))))):
