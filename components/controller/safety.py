@@ -55,7 +55,7 @@ from enum import IntEnum
 import numpy as np
 
 from ..arrays import shared_read_only
-from ..stewart.kinematics import KinematicsError, safety_quantities_lists
+from ..stewart.kinematics import KinematicsError, safety_quantities_of_floats
 from .limits import SafetyLimits, derive_limits, saturation_error_counts, saturation_speeds_m_s
 from .records import built
 
@@ -196,7 +196,7 @@ def pose_quantities(geom, pose) -> PoseQuantities:
         # pose its numpy part, p + R P_i - B_i with the geometry's finite joints, can neither
         # overflow nor be invalid, and the rest is on Python floats, which numpy's error
         # state does not reach (a zero division raises, caught below)
-        lengths, uj, sj, dist = safety_quantities_lists(geom, pose)
+        lengths, uj, sj, dist = safety_quantities_of_floats(geom, pose_floats)
     except (KinematicsError, FloatingPointError, ArithmeticError) as exc:
         return PoseQuantities(pose, False, None, None, None, None, f"kinematics failed: {exc}")
     if not all(map(math.isfinite, lengths + uj + sj + dist)):

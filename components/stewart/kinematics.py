@@ -94,6 +94,7 @@ __all__ = [
     "segment_distances",
     "safety_quantities",
     "safety_quantities_lists",
+    "safety_quantities_of_floats",
 ]
 
 
@@ -156,9 +157,9 @@ def _legs(geom: PlatformGeometry, pose):
     return R, r, l
 
 
-def _leg_rows(geom: PlatformGeometry, pose) -> tuple[list, list]:
-    """:func:`_legs`' R as 3 rows of 3 floats and l_i as 6 rows of 3 floats (the float forms)."""
-    p = np.asarray(pose, dtype=float).tolist()
+def _leg_rows(geom: PlatformGeometry, p: list) -> tuple[list, list]:
+    """:func:`_legs`' R as 3 rows of 3 floats and l_i as 6 rows of 3 floats (the float forms)
+    for the pose given as 6 floats."""
     rows = rotation_xyz_rows(p[3:6])
     r = geom.platform_joints.dot(np.array(rows).T)      # as _legs (rotation_xyz is these rows)
     # r_i + (p - B_i) on floats: _legs' two array operations, the same roundings, where
@@ -846,6 +847,12 @@ def safety_quantities(geom: PlatformGeometry, pose) -> tuple[np.ndarray, np.ndar
 def safety_quantities_lists(geom: PlatformGeometry, pose) -> tuple[list, list, list, list]:
     """:func:`safety_quantities` as four lists of 6 floats (the controller checks them on
     floats before it builds its arrays)."""
+    return safety_quantities_of_floats(geom, np.asarray(pose, dtype=float).reshape(6).tolist())
+
+
+def safety_quantities_of_floats(geom: PlatformGeometry, pose: list) -> tuple[list, list, list, list]:
+    """:func:`safety_quantities_lists` of a pose given as a list of 6 floats (the controller
+    has its command's floats)."""
     R, legs = _leg_rows(geom, pose)       # the rest on floats, see _joint_angles_of
     squared = _squared_lengths(legs)
     L = list(map(math.sqrt, squared))   # _lengths_of
