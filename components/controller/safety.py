@@ -457,46 +457,62 @@ _ALL_CHECKS = tuple((c, CHECKS[c]) for c in CHECK_ORDER)
 def _passes(limits, geom, inputs, period_s) -> bool:
     """True when no check trips: every check's own comparisons on the same floats (so a NaN
     fails here as there), in one function. The checks run every control step and nearly
-    always pass, where nine calls with their lists cost more than the comparisons (_within's
-    written out on map chains: no Python frame per list); False does not say which tripped
+    always pass, where nine calls with their lists, or chains of map over six legs, cost
+    several times the comparisons written out leg by leg; False does not say which tripped
     (:func:`check` then runs the checks one by one)."""
     cmd = inputs.command
     if inputs.panic or not cmd.ok:                          # PANIC, KINEMATICS
         return False
-    (x, y, z, a, b, g), L, uj, sj, dist = _command_lists(cmd)
+    (x, y, z, a, b, g), (L0, L1, L2, L3, L4, L5), uj, sj, dist = _command_lists(cmd)
     hx, hy, hz, ha, hb, hg = _floats(geom.home_pose)        # MOTION_LIMITS
-    lim_m = float(geom.workspace_translation_m + limits.motion_tolerance_m)
-    lim_rad = float(geom.workspace_rotation_rad + limits.motion_tolerance_rad)
-    if not (lim_m >= abs(x - hx) and lim_m >= abs(y - hy) and lim_m >= abs(z - hz)
-            and lim_rad >= abs(a - ha) and lim_rad >= abs(b - hb) and lim_rad >= abs(g - hg)):
+    lim = float(geom.workspace_translation_m + limits.motion_tolerance_m)
+    if not (abs(x - hx) <= lim and abs(y - hy) <= lim and abs(z - hz) <= lim):
+        return False
+    lim = float(geom.workspace_rotation_rad + limits.motion_tolerance_rad)
+    if not (abs(a - ha) <= lim and abs(b - hb) <= lim and abs(g - hg) <= lim):
         return False
     lo, hi = limits.actuator_range_m(geom)                 # ACTUATOR_LIMITS
-    if not (all(map(float(lo).__le__, L)) and all(map(float(hi).__ge__, L))):
+    if not (lo <= L0 <= hi and lo <= L1 <= hi and lo <= L2 <= hi and lo <= L3 <= hi and lo <= L4 <= hi
+            and lo <= L5 <= hi):
         return False
-    if not (all(map(float(geom.universal_joint_max_rad).__ge__, map(abs, uj)))      # JOINT_LIMITS
-            and all(map(float(geom.spherical_joint_max_rad).__ge__, map(abs, sj)))):
+    if not (_all_within(uj, geom.universal_joint_max_rad)                              # JOINT_LIMITS
+            and _all_within(sj, geom.spherical_joint_max_rad)):
         return False
-    if not all(map(float(geom.leg_diameter_m).__le__, dist)):   # COLLIDE
+    d = geom.leg_diameter_m                                 # COLLIDE
+    d0, d1, d2, d3, d4, d5 = dist
+    if not (d0 >= d and d1 >= d and d2 >= d and d3 >= d and d4 >= d and d5 >= d):
         return False
     previous = inputs.previous_leg_lengths_m                # VELOCITY
-    if previous is not None and not all(map(float(limits.leg_speed_limit_m_s * period_s).__ge__,
-                                            map(abs, map(float.__sub__, L, _floats(previous))))):
-        return False
+    if previous is not None:
+        p0, p1, p2, p3, p4, p5 = _floats(previous)
+        if not _all_within((L0 - p0, L1 - p1, L2 - p2, L3 - p3, L4 - p4, L5 - p5),
+                           limits.leg_speed_limit_m_s * period_s):
+            return False
     meas = inputs.measured_lengths_m
     if meas is None:                                        # POSITION_ERROR and FLOW_LIMITS skipped
         return True
-    meas = _floats(meas)
+    m0, m1, m2, m3, m4, m5 = _floats(meas)
     active = inputs.active_command_lengths_m                # POSITION_ERROR
-    if active is not None and not all(map(float(limits.position_error_limit_m).__ge__,
-                                          map(abs, map(float.__sub__, _floats(active), meas)))):
-        return False
+    if active is not None:
+        c0, c1, c2, c3, c4, c5 = _floats(active)
+        if not _all_within((c0 - m0, c1 - m1, c2 - m2, c3 - m3, c4 - m4, c5 - m5),
+                           limits.position_error_limit_m):
+            return False
     previous = inputs.previous_measured_lengths_m           # FLOW_LIMITS
     if previous is None:
         return True
-    # area * ((meas - previous) / h) per leg, as _flow_limits
-    h, area = float(period_s), float(limits.piston_area_m2)
-    return all(map(float(limits.rated_flow_m3_s).__ge__, map(abs, map(
-        area.__mul__, map(h.__rtruediv__, map(float.__sub__, meas, _floats(previous)))))))
+    p0, p1, p2, p3, p4, p5 = _floats(previous)
+    h, area = period_s, limits.piston_area_m2              # area * ((meas - previous) / h), as _flow_limits
+    return _all_within((area * ((m0 - p0) / h), area * ((m1 - p1) / h), area * ((m2 - p2) / h),
+                        area * ((m3 - p3) / h), area * ((m4 - p4) / h), area * ((m5 - p5) / h)),
+                       limits.rated_flow_m3_s)
+
+
+def _all_within(values, limit) -> bool:
+    """:func:`_within` of 6 values, written out."""
+    v0, v1, v2, v3, v4, v5 = values
+    return (abs(v0) <= limit and abs(v1) <= limit and abs(v2) <= limit and abs(v3) <= limit
+            and abs(v4) <= limit and abs(v5) <= limit)
 
 def check(
     limits: SafetyLimits,
