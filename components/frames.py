@@ -370,11 +370,10 @@ def _twist_dot_of(trig, rates: list, accels: list) -> list:
     Edot @ rates (euler_rate_matrix, euler_rate_matrix_dot) written out on floats."""
     ad, bd, gd = rates[3:6]
     cb, sb, cg, sg = trig
-    e_acc = _omega_of(trig, accels[3:6])
-    edot_rates = [(-sg * cb * gd - cg * sb * bd) * ad + (-cg * gd) * bd,
-                  (cg * cb * gd - sg * sb * bd) * ad + (-sg * gd) * bd,
-                  (-cb * bd) * ad]
-    return accels[:3] + [u + v for u, v in zip(e_acc, edot_rates)]
+    e0, e1, e2 = _omega_of(trig, accels[3:6])
+    return accels[:3] + [e0 + ((-sg * cb * gd - cg * sb * bd) * ad + (-cg * gd) * bd),     # E accels
+                         e1 + ((cg * cb * gd - sg * sb * bd) * ad + (-sg * gd) * bd),      # + Edot rates
+                         e2 + (-cb * bd) * ad]
 
 
 def _e_trig(pose) -> tuple[float, float, float, float]:

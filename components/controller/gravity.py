@@ -31,7 +31,6 @@ compensation off, and the same scenario value must switch the robot's gravity of
 from __future__ import annotations
 
 import math
-import operator
 
 from dataclasses import dataclass, field
 
@@ -175,4 +174,7 @@ def static_wrench_floats(params: GravityParams, q, R, cache=None) -> tuple[tuple
 
 
 def _add6(a, b) -> tuple:
-    return tuple(map(operator.add, a, b))    # a + b entry by entry, without a Python frame per entry
+    """a + b entry by entry, written out (a map over six entries costs twice as much)."""
+    a0, a1, a2, a3, a4, a5 = a
+    b0, b1, b2, b3, b4, b5 = b
+    return (a0 + b0, a1 + b1, a2 + b2, a3 + b3, a4 + b4, a5 + b5)

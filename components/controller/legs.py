@@ -66,9 +66,11 @@ def lengths_from_counts(geom, counts) -> np.ndarray:
 def lengths_from_counts_tuple(geom, counts: np.ndarray) -> tuple:
     """:func:`lengths_from_counts` of a (6,) float array as a tuple of floats.
 
-    offset + count * scale per leg on Python floats: numpy's values (one rounding per
+    offset + count * scale per leg on Python floats, written out: numpy's values (one rounding per
     operation either way) without its cost per call on a scalar and a (6,) array (the
     controller converts twice every step, and compares the lengths as floats).
     """
     offset, scale = geom.leg_offset_m, geom.leg_scale_m
-    return tuple([offset + v * scale for v in counts.tolist()])
+    c0, c1, c2, c3, c4, c5 = counts.tolist()
+    return (offset + c0 * scale, offset + c1 * scale, offset + c2 * scale, offset + c3 * scale,
+            offset + c4 * scale, offset + c5 * scale)

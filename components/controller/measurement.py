@@ -8,8 +8,6 @@ no forward kinematics; the core's module doc).
 """
 from __future__ import annotations
 
-import operator
-
 import numpy as np
 
 from .. import frames
@@ -41,7 +39,9 @@ def wrenches(params, state, inputs, W_S: np.ndarray) -> dict:
     R = frames.rotation_xyz_rows(pose.tolist()[3:6])
     measured_t = frames.rotate_wrench_tuple(R, fm.wrench_S_to_P_tuple(params.force, W_S.tolist()))
     static_t, gravity_cache = static_wrench_floats(params.gravity, inputs.q, R, state.gravity_cache)
-    dynamic = np.array(list(map(operator.sub, measured_t, static_t)))     # measured - static
+    m0, m1, m2, m3, m4, m5 = measured_t
+    s0, s1, s2, s3, s4, s5 = static_t
+    dynamic = np.array((m0 - s0, m1 - s1, m2 - s2, m3 - s3, m4 - s4, m5 - s5))     # measured - static
     if params.estimates_felt_acceleration:
         # ndarray.dot for @ in the filters: the same BLAS products at half the cost per call
         felt = params.platform_response.C.dot(state.felt_filter)[0]     # the acceleration felt at t_n
