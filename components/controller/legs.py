@@ -39,8 +39,15 @@ def leg_commands(geom, lengths_m, round_commands: bool = True) -> np.ndarray:
     counts : ndarray, (6,), float64
         Whole numbers when ``round_commands`` is True.
     """
-    lengths = np.asarray(lengths_m, dtype=float)
-    counts = (lengths - geom.leg_offset_m) / geom.leg_scale_m
+    if lengths_m.__class__ is tuple and len(lengths_m) == 6:
+        # the controller's leg lengths (tuples of floats, every control step): numpy's
+        # (lengths - offset) / scale per leg on the floats, one array instead of three
+        offset, scale = geom.leg_offset_m, geom.leg_scale_m
+        L0, L1, L2, L3, L4, L5 = lengths_m
+        counts = np.array(((L0 - offset) / scale, (L1 - offset) / scale, (L2 - offset) / scale,
+                           (L3 - offset) / scale, (L4 - offset) / scale, (L5 - offset) / scale))
+    else:
+        counts = (np.asarray(lengths_m, dtype=float) - geom.leg_offset_m) / geom.leg_scale_m
     return np.rint(counts) if round_commands else counts
 
 
