@@ -226,11 +226,11 @@ class SafetyInputs:
         Legs measured at t_n; None skips POSITION_ERROR and FLOW_LIMITS.
     previous_measured_lengths_m : array_like (6,) or None
         Legs measured at t_{n-1}; None skips FLOW_LIMITS.
+    panic : bool
+        Panic button or floor mat (report C).
 
     The lengths are arrays or, as the controller keeps them, tuples of floats (a tuple is
     taken to hold floats: the checks compare its entries as they are).
-    panic : bool
-        Panic button or floor mat (report C).
     """
 
     command: PoseQuantities
@@ -513,6 +513,7 @@ def _all_within(values, limit) -> bool:
     v0, v1, v2, v3, v4, v5 = values
     return (abs(v0) <= limit and abs(v1) <= limit and abs(v2) <= limit and abs(v3) <= limit
             and abs(v4) <= limit and abs(v5) <= limit)
+
 
 def check(
     limits: SafetyLimits,
