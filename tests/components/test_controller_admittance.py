@@ -338,3 +338,19 @@ def test_analysis_script_reproduces_the_d8_typo_and_the_exact_zoh():
     for z in (1.0, 2.5):      # D.7 has no value here; the block exponential does
         e = mod.mode_errors(3.0, z)
         assert e["exact"] < 1e-12 and math.isnan(e["D.7+D.8 printed"])
+
+
+def test_held_step_is_step_at_the_period():
+    """adm.held_step (the controller's step of the model, without step's checks of the period
+    and the wrench) gives step's state and outputs bit for bit."""
+    params = adm.discretize(adm.DEFAULT_MODEL, 0.01)
+    rng = np.random.default_rng(5)
+    state, _ = adm.initial_state(params, adm.AdmittanceInputs(np.zeros(6)))
+    for _ in range(50):
+        W = rng.normal(0.0, 50.0, 6)
+        new, out = adm.step(params, state, adm.AdmittanceInputs(W), 0.01)
+        held, held_out = adm.held_step(params, state, W)
+        assert held.s.tobytes() == new.s.tobytes()
+        for f in ("x", "xd", "xdd"):
+            assert getattr(held_out, f).tobytes() == getattr(out, f).tobytes()
+        state = new

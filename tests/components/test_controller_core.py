@@ -247,3 +247,19 @@ def test_a_step_of_another_length_than_the_control_period_is_refused():
     step(p, s0, REST, p.period_s * (1 + 1e-12))     # rounding of the caller's step is fine
     with pytest.raises(ValueError, match="control period must be constant"):
         step(p, s0, REST, 2 * p.period_s)
+
+
+def test_the_leg_conversions_on_floats_give_the_array_forms_bits():
+    """The controller converts its leg lengths as tuples of floats (legs.lengths_from_counts_tuple,
+    legs.leg_commands of a tuple); each must give numpy's values of the same expressions on
+    (6,) arrays bit for bit, the sign of a rounded zero included."""
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        counts = np.rint(rng.uniform(-3.0, 40000.0, 6))
+        assert legs.lengths_from_counts_tuple(GEOM, counts) == tuple((GEOM.leg_offset_m + counts * GEOM.leg_scale_m).tolist())
+        # lengths around count 0 too, where np.rint gives -0.0 for small negative counts
+        lengths = GEOM.leg_offset_m + rng.uniform(-1.0, 1.0, 6) * rng.choice([GEOM.leg_scale_m, 0.5], 6)
+        for rounded in (True, False):
+            a = legs.leg_commands(GEOM, tuple(lengths.tolist()), rounded)
+            b = legs.leg_commands(GEOM, lengths, rounded)
+            assert a.tobytes() == b.tobytes()

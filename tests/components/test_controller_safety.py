@@ -284,3 +284,41 @@ def test_the_position_error_limit_scales_with_the_legs_gain():
     half = derive_limits(ServoParams.from_geometry(GEOM, kp=4250.0))
     assert half.position_error_limit_m == pytest.approx(2 * LIM.position_error_limit_m, rel=1e-12)
     assert half.leg_speed_limit_m_s == LIM.leg_speed_limit_m_s
+
+
+def test_the_all_pass_test_agrees_with_the_checks_one_by_one():
+    """check() first tests every check at once on floats and runs them one by one only when
+    that fails; ``only=CHECK_ORDER`` always runs them one by one. Commands and lengths
+    straddling every limit (and NaN, and the controller's tuples of floats for the lengths)
+    must give the same result both ways: a fast test that passed something a check trips
+    would show as OK against a tripped code."""
+    rng = np.random.default_rng(7)
+    home = pose_quantities(GEOM, GEOM.home_pose).leg_lengths_m
+    speed, err, flow = LIM.leg_speed_limit_m_s * H, LIM.position_error_limit_m, LIM.rated_flow_m3_s
+    step_flow = flow / LIM.piston_area_m2 * H
+    tripped, passed = set(), 0
+    for k in range(3000):
+        # poses up to 1.2 x the workspace (translation and rotation), lengths within about
+        # 1.2 x each limit of their reference
+        pose = GEOM.home_pose + rng.uniform(-1.2, 1.2, 6) * np.r_[[GEOM.workspace_translation_m] * 3,
+                                                                   [GEOM.workspace_rotation_rad] * 3] * rng.uniform(0, 1)
+        cmd = pose_quantities(GEOM, pose)
+        L = home if cmd.leg_lengths_m is None else cmd.leg_lengths_m
+        previous = L + rng.uniform(-1.2, 1.2, 6) * speed
+        measured = home + rng.uniform(-0.01, 0.01, 6)
+        active = measured + rng.uniform(-1.2, 1.2, 6) * err
+        previous_measured = measured + rng.uniform(-1.2, 1.2, 6) * step_flow
+        if k % 97 == 0:
+            measured[k % 6] = np.nan
+        lengths = [previous, active, measured, previous_measured]
+        if k % 2:
+            lengths = [tuple(v.tolist()) for v in lengths]
+        inputs = SafetyInputs(command=cmd, previous_leg_lengths_m=lengths[0], active_command_lengths_m=lengths[1],
+                              measured_lengths_m=lengths[2], previous_measured_lengths_m=lengths[3],
+                              panic=k % 211 == 0)
+        fast, one_by_one = check(LIM, GEOM, inputs, H), check(LIM, GEOM, inputs, H, only=CHECK_ORDER)
+        assert fast == one_by_one, (k, fast, one_by_one)
+        tripped.update(fast.tripped)
+        passed += fast.ok
+    # the draw reaches every check, and passes too
+    assert tripped == set(CHECK_ORDER) - {SafetyCode.KINEMATICS} and passed >= 20
