@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["leg_commands", "lengths_from_counts"]
+__all__ = ["leg_commands", "lengths_from_counts", "lengths_from_counts_tuple"]
 
 
 def leg_commands(geom, lengths_m, round_commands: bool = True) -> np.ndarray:
@@ -39,8 +39,15 @@ def leg_commands(geom, lengths_m, round_commands: bool = True) -> np.ndarray:
     counts : ndarray, (6,), float64
         Whole numbers when ``round_commands`` is True.
     """
-    lengths = np.asarray(lengths_m, dtype=float)
-    counts = (lengths - geom.leg_offset_m) / geom.leg_scale_m
+    if lengths_m.__class__ is tuple and len(lengths_m) == 6:
+        # the controller's leg lengths (tuples of floats, every control step): numpy's
+        # (lengths - offset) / scale per leg on the floats, one array instead of three
+        offset, scale = geom.leg_offset_m, geom.leg_scale_m
+        L0, L1, L2, L3, L4, L5 = lengths_m
+        counts = np.array(((L0 - offset) / scale, (L1 - offset) / scale, (L2 - offset) / scale,
+                           (L3 - offset) / scale, (L4 - offset) / scale, (L5 - offset) / scale))
+    else:
+        counts = (np.asarray(lengths_m, dtype=float) - geom.leg_offset_m) / geom.leg_scale_m
     return np.rint(counts) if round_commands else counts
 
 
@@ -59,9 +66,18 @@ def lengths_from_counts(geom, counts) -> np.ndarray:
     """
     c = np.asarray(counts, dtype=float)
     if c.ndim == 1:
-        # offset + count * scale per leg on Python floats: numpy's values (one rounding per
-        # operation either way) without its cost per call on a scalar and a (6,) array
-        # (the controller converts twice every step)
-        offset, scale = geom.leg_offset_m, geom.leg_scale_m
-        return np.array([offset + v * scale for v in c.tolist()])
+        return np.array(lengths_from_counts_tuple(geom, c))
     return geom.leg_offset_m + c * geom.leg_scale_m
+
+
+def lengths_from_counts_tuple(geom, counts: np.ndarray) -> tuple:
+    """:func:`lengths_from_counts` of a (6,) float array as a tuple of floats.
+
+    offset + count * scale per leg on Python floats, written out: numpy's values (one rounding per
+    operation either way) without its cost per call on a scalar and a (6,) array (the
+    controller converts twice every step, and compares the lengths as floats).
+    """
+    offset, scale = geom.leg_offset_m, geom.leg_scale_m
+    c0, c1, c2, c3, c4, c5 = counts.tolist()
+    return (offset + c0 * scale, offset + c1 * scale, offset + c2 * scale, offset + c3 * scale,
+            offset + c4 * scale, offset + c5 * scale)

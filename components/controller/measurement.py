@@ -8,8 +8,6 @@ no forward kinematics; the core's module doc).
 """
 from __future__ import annotations
 
-import operator
-
 import numpy as np
 
 from .. import frames
@@ -23,9 +21,11 @@ __all__ = ["sensor_wrench", "wrenches", "felt_at_rest", "felt_after", "predicted
            "pose_filter_after"]
 
 
-def sensor_wrench(params, adc_counts) -> np.ndarray:
-    """W_S = C_proc (adc - bias) from the A/D counts sampled at t_n (report C.1)."""
-    return freeze(fm.sensor_wrench(params.force, adc_counts))
+def sensor_wrench(params, adc_counts: np.ndarray) -> np.ndarray:
+    """W_S = C_proc (adc - bias) from the A/D counts sampled at t_n (report C.1): fm.sensor_wrench's
+    product without its checks of the counts, which ControllerInputs made a (6,) float array."""
+    force = params.force
+    return freeze(force.C_proc.dot(adc_counts - force.bias_counts))
 
 
 def wrenches(params, state, inputs, W_S: np.ndarray) -> dict:
@@ -36,11 +36,12 @@ def wrenches(params, state, inputs, W_S: np.ndarray) -> dict:
     pose = state.command_pose if params.pose_response is None else predicted_pose(params, state)
     # on plain floats, the pose's rotation computed once for both wrenches (every control
     # step; fm.wrench_P_to_I and static_wrench compute these values on the same floats)
-    R = frames.rotation_xyz_rows(pose[3:6])
+    R = frames.rotation_xyz_rows(pose.tolist()[3:6])
     measured_t = frames.rotate_wrench_tuple(R, fm.wrench_S_to_P_tuple(params.force, W_S.tolist()))
     static_t, gravity_cache = static_wrench_floats(params.gravity, inputs.q, R, state.gravity_cache)
-    measured, static = np.array(measured_t), np.array(static_t)
-    dynamic = np.array(list(map(operator.sub, measured_t, static_t)))     # measured - static
+    m0, m1, m2, m3, m4, m5 = measured_t
+    s0, s1, s2, s3, s4, s5 = static_t
+    dynamic = np.array((m0 - s0, m1 - s1, m2 - s2, m3 - s3, m4 - s4, m5 - s5))     # measured - static
     if params.estimates_felt_acceleration:
         # ndarray.dot for @ in the filters: the same BLAS products at half the cost per call
         felt = params.platform_response.C.dot(state.felt_filter)[0]     # the acceleration felt at t_n
@@ -50,8 +51,8 @@ def wrenches(params, state, inputs, W_S: np.ndarray) -> dict:
         body = robot_rigid_body(params.gravity.robot, joint_angles(params, inputs.q),
                                 params.gravity.mounting.flange_origin_P)
         dynamic = dynamic + robot_compensation(body, pose, felt)
-    return dict(wrench_measured=freeze(measured), wrench_gravity=freeze(static),
-                wrench_dynamic=freeze(dynamic), gravity_cache=gravity_cache)
+    return {"wrench_measured": freeze(np.array(measured_t)), "wrench_gravity": freeze(np.array(static_t)),
+            "wrench_dynamic": freeze(dynamic), "gravity_cache": gravity_cache}
 
 
 def felt_at_rest(params) -> np.ndarray | None:

@@ -55,7 +55,7 @@ from enum import IntEnum
 import numpy as np
 
 from ..arrays import shared_read_only
-from ..stewart.kinematics import KinematicsError, safety_quantities_lists
+from ..stewart.kinematics import KinematicsError, safety_quantities_of_floats
 from .limits import SafetyLimits, derive_limits, saturation_error_counts, saturation_speeds_m_s
 from .records import built
 
@@ -68,6 +68,7 @@ __all__ = [
     "SafetyResult",
     "PoseQuantities",
     "pose_quantities",
+    "leg_length_floats",
     "check",
     "derive_limits",
     "saturation_error_counts",
@@ -129,11 +130,36 @@ class PoseQuantities:
     spherical_rad: np.ndarray | None
     adjacent_distances_m: np.ndarray | None
     error: str = ""
-    #: (arrays, lists): the pose, leg lengths, joint angles and distances as the lists of
-    #: floats :func:`pose_quantities` computed them from, with the arrays made of them (the
-    #: checks compare floats, every control step); a list stands for its field while the
-    #: field is still that array (not after a ``replace``); None: the checks read the arrays
+    #: (arrays, lists): the lists of floats :func:`pose_quantities` computed the pose, leg
+    #: lengths, joint angles and distances as (in :data:`_QUANTITIES`' order), and the
+    #: read-only arrays made of them so far (None: not made yet). The checks compare the
+    #: floats (every control step); an array field is made from its list on first access
+    #: (``__getattr__``), so a step whose checks pass makes only the arrays it hands on. A
+    #: list stands for its field while the field is still that array (not after a
+    #: ``replace``); None: every field is an array, which the checks read
     floats: tuple | None = field(default=None, compare=False, repr=False)
+
+    def __getattr__(self, name: str):
+        # reached only for a field pose_quantities left to be made (fields have no class
+        # defaults but error and floats); anything else is no attribute
+        k = _QUANTITY_INDEX.get(name)
+        kept = self.__dict__.get("floats")
+        if k is None or kept is None:
+            raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+        arrays, lists = kept
+        a = arrays[k]
+        if a is None:
+            a = arrays[k] = _frozen(lists[k])
+        self.__dict__[name] = a
+        return a
+
+
+#: PoseQuantities' fields of the lists PoseQuantities.floats keeps, in their order
+_QUANTITIES = ("pose", "leg_lengths_m", "universal_rad", "spherical_rad", "adjacent_distances_m")
+_QUANTITY_INDEX = {name: k for k, name in enumerate(_QUANTITIES)}
+_UNMADE = object()
+#: the fields pose_quantities leaves to be made on first read
+_MADE_ON_READ = frozenset(_QUANTITIES[1:])
 
 
 def _frozen(values: list) -> np.ndarray:
@@ -170,18 +196,16 @@ def pose_quantities(geom, pose) -> PoseQuantities:
         # pose its numpy part, p + R P_i - B_i with the geometry's finite joints, can neither
         # overflow nor be invalid, and the rest is on Python floats, which numpy's error
         # state does not reach (a zero division raises, caught below)
-        values = safety_quantities_lists(geom, pose)
+        lengths, uj, sj, dist = safety_quantities_of_floats(geom, pose_floats)
     except (KinematicsError, FloatingPointError, ArithmeticError) as exc:
         return PoseQuantities(pose, False, None, None, None, None, f"kinematics failed: {exc}")
-    lengths, uj, sj, dist = values
     if not all(map(math.isfinite, lengths + uj + sj + dist)):
         return PoseQuantities(pose, False, None, None, None, None, "kinematics not finite")
-    # read-only arrays of their own: the controller hands them on without a copy
-    arrays = (pose, *map(_frozen, values))
+    # the array fields are left to __getattr__: made (read-only, of their own, so the
+    # controller hands them on without a copy) when first read
     return built(PoseQuantities, {
-        "pose": pose, "ok": True, "leg_lengths_m": arrays[1], "universal_rad": arrays[2],
-        "spherical_rad": arrays[3], "adjacent_distances_m": arrays[4], "error": "",
-        "floats": (arrays, (pose_floats, *values))})
+        "pose": pose, "ok": True, "error": "",
+        "floats": ([pose, None, None, None, None], (pose_floats, lengths, uj, sj, dist))})
 
 
 @dataclass(frozen=True)
@@ -192,25 +216,28 @@ class SafetyInputs:
     ----------
     command : PoseQuantities
         The new command, valid from t_{n+1}.
-    previous_leg_lengths_m : ndarray (6,) or None
+    previous_leg_lengths_m : array_like (6,) or None
         |L_i| of the command active during the step (computed at the previous
         step); None skips VELOCITY.
-    active_command_lengths_m : ndarray (6,) or None
+    active_command_lengths_m : array_like (6,) or None
         Lengths the legs are commanded to during the step (the counts sent,
         converted back, report C.13); None skips POSITION_ERROR.
-    measured_lengths_m : ndarray (6,) or None
+    measured_lengths_m : array_like (6,) or None
         Legs measured at t_n; None skips POSITION_ERROR and FLOW_LIMITS.
-    previous_measured_lengths_m : ndarray (6,) or None
+    previous_measured_lengths_m : array_like (6,) or None
         Legs measured at t_{n-1}; None skips FLOW_LIMITS.
     panic : bool
         Panic button or floor mat (report C).
+
+    The lengths are arrays or, as the controller keeps them, tuples of floats (a tuple is
+    taken to hold floats: the checks compare its entries as they are).
     """
 
     command: PoseQuantities
-    previous_leg_lengths_m: np.ndarray | None = None
-    active_command_lengths_m: np.ndarray | None = None
-    measured_lengths_m: np.ndarray | None = None
-    previous_measured_lengths_m: np.ndarray | None = None
+    previous_leg_lengths_m: np.ndarray | tuple | None = None
+    active_command_lengths_m: np.ndarray | tuple | None = None
+    measured_lengths_m: np.ndarray | tuple | None = None
+    previous_measured_lengths_m: np.ndarray | tuple | None = None
     panic: bool = False
 
 
@@ -259,7 +286,11 @@ def _differences(a, b) -> list:
     return list(map(float.__sub__, _floats(a), _floats(b)))
 
 
-def _floats(values) -> list:
+def _floats(values):
+    """values as a sequence of floats: a tuple as it is (the controller keeps its leg lengths as
+    tuples of floats, :func:`leg_length_floats`), anything else through a float array."""
+    if values.__class__ is tuple:
+        return values
     return np.asarray(values, dtype=float).tolist()
 
 
@@ -287,18 +318,35 @@ def _kinematics(limits, geom, inputs, period_s):
 _POSE, _LENGTHS, _UNIVERSAL, _SPHERICAL, _DISTANCES = range(5)
 
 
-def _command_floats(cmd: PoseQuantities, k: int, array) -> list:
-    """The command's field ``array`` (number ``k`` of PoseQuantities.floats) as a list of
-    floats: the one it was made from while it is still that array."""
+def leg_length_floats(cmd: PoseQuantities) -> tuple:
+    """The leg lengths of a command whose kinematics succeeded, as a tuple of 6 floats (what
+    the controller keeps of them; the values of ``cmd.leg_lengths_m``)."""
+    return tuple(_command_floats(cmd, _LENGTHS))
+
+
+def _command_floats(cmd: PoseQuantities, k: int) -> list:
+    """The command's quantity number ``k`` (of PoseQuantities.floats) as a list of floats:
+    the one it was made from while the field is still that list's (made or not yet made)."""
     kept = cmd.floats
-    if kept is not None and kept[0][k] is array:
-        return kept[1][k]
-    return _floats(array)
+    if kept is not None:
+        a = cmd.__dict__.get(_QUANTITIES[k], _UNMADE)
+        if a is _UNMADE or a is kept[0][k]:
+            return kept[1][k]
+    return _floats(getattr(cmd, _QUANTITIES[k]))
+
+
+def _command_lists(cmd: PoseQuantities) -> tuple:
+    """The command's five quantities (PoseQuantities.floats' order) as lists of floats, at
+    once: the kept lists themselves while no array field has been made or replaced."""
+    kept = cmd.floats
+    if kept is not None and cmd.__dict__.keys().isdisjoint(_MADE_ON_READ):
+        return kept[1]
+    return tuple(_command_floats(cmd, k) for k in range(len(_QUANTITIES)))
 
 
 def _motion_limits(limits, geom, inputs, period_s):
     cmd = inputs.command
-    devf = list(map(float.__sub__, _command_floats(cmd, _POSE, cmd.pose), _floats(geom.home_pose)))
+    devf = list(map(float.__sub__, _command_floats(cmd, _POSE), _floats(geom.home_pose)))
     lim_m = geom.workspace_translation_m + limits.motion_tolerance_m
     lim_rad = geom.workspace_rotation_rad + limits.motion_tolerance_rad
     if _within(devf[:3], lim_m) and _within(devf[3:], lim_rad):
@@ -314,11 +362,11 @@ def _motion_limits(limits, geom, inputs, period_s):
 def _actuator_limits(limits, geom, inputs, period_s):
     if not inputs.command.ok:
         return None
-    L = inputs.command.leg_lengths_m
     lo, hi = limits.actuator_range_m(geom)
-    Lf = _command_floats(inputs.command, _LENGTHS, L)
+    Lf = _command_floats(inputs.command, _LENGTHS)
     if all(map(float(lo).__le__, Lf)) and all(map(float(hi).__ge__, Lf)):   # as _within
         return None
+    L = inputs.command.leg_lengths_m
     bad = ~((L >= lo) & (L <= hi))
     return f"leg(s) {_legs(bad)} commanded to {L[bad].tolist()} m, outside [{lo}, {hi}] m"
 
@@ -327,8 +375,8 @@ def _joint_limits(limits, geom, inputs, period_s):
     cmd = inputs.command
     if not cmd.ok:
         return None
-    uj = _command_floats(cmd, _UNIVERSAL, cmd.universal_rad)
-    sj = _command_floats(cmd, _SPHERICAL, cmd.spherical_rad)
+    uj = _command_floats(cmd, _UNIVERSAL)
+    sj = _command_floats(cmd, _SPHERICAL)
     if _within(uj, geom.universal_joint_max_rad) and _within(sj, geom.spherical_joint_max_rad):
         return None
     bu = _beyond(cmd.universal_rad, geom.universal_joint_max_rad)
@@ -341,9 +389,9 @@ def _joint_limits(limits, geom, inputs, period_s):
 def _collide(limits, geom, inputs, period_s):
     if not inputs.command.ok:
         return None
-    d = inputs.command.adjacent_distances_m
-    if all(map(float(geom.leg_diameter_m).__le__, _command_floats(inputs.command, _DISTANCES, d))):   # as _within
+    if all(map(float(geom.leg_diameter_m).__le__, _command_floats(inputs.command, _DISTANCES))):   # as _within
         return None
+    d = inputs.command.adjacent_distances_m
     bad = ~(d >= geom.leg_diameter_m)
     pairs = ", ".join(f"{i + 1}-{(i + 1) % 6 + 1}" for i in np.flatnonzero(bad))
     return f"adjacent legs {pairs} at {d[bad].tolist()} m, closer than the leg diameter {geom.leg_diameter_m} m"
@@ -352,11 +400,11 @@ def _collide(limits, geom, inputs, period_s):
 def _velocity(limits, geom, inputs, period_s):
     if not inputs.command.ok or inputs.previous_leg_lengths_m is None:
         return None
-    L = inputs.command.leg_lengths_m
-    Lf = _command_floats(inputs.command, _LENGTHS, L)
+    Lf = _command_floats(inputs.command, _LENGTHS)
     if _within(list(map(float.__sub__, Lf, _floats(inputs.previous_leg_lengths_m))),
                limits.leg_speed_limit_m_s * period_s):
         return None
+    L = inputs.command.leg_lengths_m
     step = L - np.asarray(inputs.previous_leg_lengths_m, dtype=float)
     bad = _beyond(step, limits.leg_speed_limit_m_s * period_s)
     return (f"leg(s) {_legs(bad)} commanded at {(step[bad] / period_s).tolist()} m/s, "
@@ -406,6 +454,67 @@ CHECKS = {
 _ALL_CHECKS = tuple((c, CHECKS[c]) for c in CHECK_ORDER)
 
 
+def _passes(limits, geom, inputs, period_s) -> bool:
+    """True when no check trips: every check's own comparisons on the same floats (so a NaN
+    fails here as there), in one function. The checks run every control step and nearly
+    always pass, where nine calls with their lists, or chains of map over six legs, cost
+    several times the comparisons written out leg by leg; False does not say which tripped
+    (:func:`check` then runs the checks one by one)."""
+    cmd = inputs.command
+    if inputs.panic or not cmd.ok:                          # PANIC, KINEMATICS
+        return False
+    (x, y, z, a, b, g), (L0, L1, L2, L3, L4, L5), uj, sj, dist = _command_lists(cmd)
+    hx, hy, hz, ha, hb, hg = _floats(geom.home_pose)        # MOTION_LIMITS
+    lim = float(geom.workspace_translation_m + limits.motion_tolerance_m)
+    if not (abs(x - hx) <= lim and abs(y - hy) <= lim and abs(z - hz) <= lim):
+        return False
+    lim = float(geom.workspace_rotation_rad + limits.motion_tolerance_rad)
+    if not (abs(a - ha) <= lim and abs(b - hb) <= lim and abs(g - hg) <= lim):
+        return False
+    lo, hi = limits.actuator_range_m(geom)                 # ACTUATOR_LIMITS
+    if not (lo <= L0 <= hi and lo <= L1 <= hi and lo <= L2 <= hi and lo <= L3 <= hi and lo <= L4 <= hi
+            and lo <= L5 <= hi):
+        return False
+    if not (_all_within(uj, geom.universal_joint_max_rad)                              # JOINT_LIMITS
+            and _all_within(sj, geom.spherical_joint_max_rad)):
+        return False
+    d = geom.leg_diameter_m                                 # COLLIDE
+    d0, d1, d2, d3, d4, d5 = dist
+    if not (d0 >= d and d1 >= d and d2 >= d and d3 >= d and d4 >= d and d5 >= d):
+        return False
+    previous = inputs.previous_leg_lengths_m                # VELOCITY
+    if previous is not None:
+        p0, p1, p2, p3, p4, p5 = _floats(previous)
+        if not _all_within((L0 - p0, L1 - p1, L2 - p2, L3 - p3, L4 - p4, L5 - p5),
+                           limits.leg_speed_limit_m_s * period_s):
+            return False
+    meas = inputs.measured_lengths_m
+    if meas is None:                                        # POSITION_ERROR and FLOW_LIMITS skipped
+        return True
+    m0, m1, m2, m3, m4, m5 = _floats(meas)
+    active = inputs.active_command_lengths_m                # POSITION_ERROR
+    if active is not None:
+        c0, c1, c2, c3, c4, c5 = _floats(active)
+        if not _all_within((c0 - m0, c1 - m1, c2 - m2, c3 - m3, c4 - m4, c5 - m5),
+                           limits.position_error_limit_m):
+            return False
+    previous = inputs.previous_measured_lengths_m           # FLOW_LIMITS
+    if previous is None:
+        return True
+    p0, p1, p2, p3, p4, p5 = _floats(previous)
+    h, area = period_s, limits.piston_area_m2              # area * ((meas - previous) / h), as _flow_limits
+    return _all_within((area * ((m0 - p0) / h), area * ((m1 - p1) / h), area * ((m2 - p2) / h),
+                        area * ((m3 - p3) / h), area * ((m4 - p4) / h), area * ((m5 - p5) / h)),
+                       limits.rated_flow_m3_s)
+
+
+def _all_within(values, limit) -> bool:
+    """:func:`_within` of 6 values, written out."""
+    v0, v1, v2, v3, v4, v5 = values
+    return (abs(v0) <= limit and abs(v1) <= limit and abs(v2) <= limit and abs(v3) <= limit
+            and abs(v4) <= limit and abs(v5) <= limit)
+
+
 def check(
     limits: SafetyLimits,
     geom,
@@ -430,6 +539,8 @@ def check(
     -------
     SafetyResult
     """
+    if only is None and _passes(limits, geom, inputs, period_s):
+        return _NOTHING_TRIPPED
     run = _ALL_CHECKS if only is None else [(c, CHECKS[c]) for c in CHECK_ORDER if c in frozenset(only)]
     found = [(c, msg) for c, check_of in run if (msg := check_of(limits, geom, inputs, period_s)) is not None]
     if not found:
