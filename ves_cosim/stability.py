@@ -260,7 +260,8 @@ class Prediction:
             out.append(f"  lead adapted (compensate.lead.adapt): analysed where its identification converges, "
                        f"lead gains {self.adapted_gains[0]:.3g} / {self.adapted_gains[1]:.3g} 1/s extending / "
                        f"retracting (the legs' own gains read through the lead's model, times the tuning "
-                       f"{self.adapt_tuning:.3g}); before it converges the lead is the leg model's")
+                       f"{self.adapt_tuning:.3g}; the estimate and the prediction at their mean); before it "
+                       f"converges they are the leg model's")
         if self.worst_time_s is not None:
             out.append(f"  worst instant of the robot's motion: t = {self.worst_time_s:.3g} s")
         if self.critical_scale is not None:

@@ -316,6 +316,9 @@ class ControllerState:
     pose_filter: np.ndarray | None = None
     #: with the lead adapted: the identifier of the legs' lag (:mod:`.identify`)
     identify: idf.IdentifyState | None = None
+    #: with the lead adapted: the estimate's and the prediction's filters at the identified gain
+    #: (:func:`.measurement.adapted_response`); None: the parameters' own
+    response: measurement.AdaptedResponse | None = None
     #: the robot's composite bodies of the last gravity compensation
     #: (robot.model.mass_properties_floats): the next step recomputes only those beyond the
     #: last joint that moved. A cache, not physics: the outputs do not depend on it.
@@ -520,6 +523,9 @@ def step(params: ControllerParams, state: ControllerState, inputs: ControllerInp
         if params.identify is not None:
             common["identify"] = idf.step(params.identify, state.identify, state.command_lengths_m,
                                           pq.leg_lengths_m, common["previous_measured_lengths_m"])
+            if params.leg_response is not None:
+                common["response"] = measurement.adapted_response(
+                    params, state.response, idf.lead_gains(params.identify, common["identify"]))
         new = _evolved(state, {
             "leg_command": freeze(legs.leg_commands(geom, pq.leg_lengths_m, params.round_commands)),
             "command_lengths_m": shared_read_only(pq.leg_lengths_m),

@@ -54,7 +54,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..filters import DiscreteFilter, discretize_transfer_function
+from dataclasses import dataclass
+
+from ..filters import DiscreteFilter, FilterDesign, analog_ba, discretize_transfer_function, zoh
 from ..frames import rotation_xyz
 from ..modal.model import augmented_mass
 from ..rigid_body import combined, cross_matrix, spatial_inertia, velocity_wrench
@@ -105,6 +107,144 @@ def platform_response(period_s: float, loop_gain_per_s: float, valve_tau_s: floa
     elif delay_s < 0:
         num = np.polymul(num, [-float(delay_s), 1.0])
     return discretize_transfer_function(num, den, period_s)
+
+
+@dataclass(frozen=True)
+class LegResponse:
+    """:func:`platform_response`'s model of the legs under the lead, rebuilt at any loop gain in
+    coordinates that keep their meaning across gains (with the lead adapted, :mod:`.identify`,
+    the estimate and the prediction follow the identified gains; docs/compensation.md section 6).
+
+    :func:`platform_response` realises its product of transfer functions in the controllable
+    canonical form of one polynomial ratio, whose states are derivatives of a partial state that
+    the gain rescales: across a change of gain they would mean something else and the output
+    would step (and mapping them through the filter's observability, conditioned at 1e14-1e20
+    here, is not exact). Here the same product is the series of its physical blocks, each with
+    its own states: filter 1 (the reference z and its rate), the lead's low-pass of z'' (h), the
+    legs (their output l and its rate: tau l'' + l' = K (r - l), r = z + a1 z' + a2 h), the
+    acceleration filters, the sensor's filter and the delay. Only the legs' equation and r's
+    coefficients hold the gain, so a rebuilt filter keeps the state as it stands: the output
+    (the last block's state) is continuous and a filter at rest stays at rest (every block's
+    rest under a constant input is the input, whatever the gain). The transfer function is
+    :func:`platform_response`'s at the same gain (a test holds it).
+
+    Attributes
+    ----------
+    period_s, valve_tau_s, filter_cutoff_rad_s, sensor_cutoff_hz, delay_s : float
+        As :func:`platform_response`.
+    acceleration_filters : tuple of (int, float)
+        The estimate's Butterworths on the leg accelerations ((order, cut-off rad/s)); the
+        prediction of the pose never has them.
+    lead : LeadParams or None
+        The lead whose coefficients at the gain shape the legs' command.
+    felt, pose : bool
+        Which of the two filters the controller uses (the estimate of the felt acceleration,
+        the prediction of the pose).
+    """
+
+    period_s: float
+    valve_tau_s: float
+    filter_cutoff_rad_s: float
+    sensor_cutoff_hz: float
+    acceleration_filters: tuple
+    lead: object
+    delay_s: float
+    felt: bool
+    pose: bool
+
+    def filter(self, loop_gain_per_s: float, pose: bool = False) -> DiscreteFilter:
+        """The estimate's filter (``pose``: the prediction's) at the legs' loop gain, 1/s."""
+        A, B, C = _leg_response_ss(self, float(loop_gain_per_s), () if pose else self.acceleration_filters)
+        Ad, Bd = zoh(A, B, float(self.period_s))
+        mats = []
+        for m in (Ad, Bd, C, np.zeros((1, 1))):
+            m = np.array(m, dtype=float)
+            m.setflags(write=False)
+            mats.append(m)
+        return DiscreteFilter(*mats, dt=float(self.period_s))
+
+    def filters(self, loop_gain_per_s: float) -> tuple:
+        """(estimate, prediction) at the gain, None for the one the controller does not use."""
+        return (self.filter(loop_gain_per_s) if self.felt else None,
+                self.filter(loop_gain_per_s, pose=True) if self.pose else None)
+
+
+def _leg_response_ss(m: LegResponse, K: float, acceleration_filters) -> tuple:
+    """(A, B, C) of :class:`LegResponse`'s series of blocks at loop gain K (state layout: z, z',
+    [h], l, l', acceleration filters, s, s', [d])."""
+    from . import lead as lead_mod
+    wc, ws, tau, T = float(m.filter_cutoff_rad_s), 2.0 * np.pi * float(m.sensor_cutoff_hz), float(m.valve_tau_s), \
+        float(m.delay_s)
+    blocks = []
+    for order, cutoff in acceleration_filters:
+        b, a = analog_ba(FilterDesign(int(order), float(cutoff)))
+        blocks.append((b[-1] / a[0], a / a[0]))        # all-pole: the constant over the monic den
+    lead = m.lead
+    low_pass = lead is not None and lead.cutoff_hz != 0
+    n = 2 + (1 if low_pass else 0) + 2 + sum(len(a) - 1 for _, a in blocks) + 2 + (1 if T > 0 else 0)
+    A, B, C = np.zeros((n, n)), np.zeros(n), np.zeros(n)
+    z, zd = 0, 1
+    A[z, zd] = 1.0
+    A[zd, z], A[zd, zd], B[zd] = -wc * wc, -np.sqrt(2.0) * wc, wc * wc     # filter 1
+    zdd_row, zdd_in = A[zd].copy(), B[zd]                                  # z'' over the state, the input
+    i = 2
+    r_row, r_in = np.zeros(n), 0.0                                         # the legs' command r
+    r_row[z] = 1.0
+    if lead is not None:
+        a1, a2 = lead_mod.coefficients(lead, K)
+        r_row[zd] += a1
+        if low_pass:
+            w = -np.log(lead_mod.filter_gain(lead)) / lead.period_s        # as lead.transfer has it
+            hi = i
+            A[hi] = w * zdd_row
+            A[hi, hi] -= w
+            B[hi] = w * zdd_in
+            r_row[hi] += a2
+            i += 1
+        else:
+            r_row += a2 * zdd_row
+            r_in += a2 * zdd_in
+    li, ldi = i, i + 1                                                      # the legs
+    A[ldi] = (K / tau) * r_row
+    A[ldi, li] -= K / tau
+    A[ldi, ldi] -= 1.0 / tau
+    B[ldi] = (K / tau) * r_in
+    A[li, ldi] = 1.0
+    out = li
+    i += 2
+    for gain, a in blocks:                      # controllable canonical, each on its own input
+        k = len(a) - 1
+        first = i
+        A[first, first:first + k] = -a[1:]
+        A[first] += _row(out, n)
+        for j in range(1, k):
+            A[first + j, first + j - 1] = 1.0
+        out_row = np.zeros(n)
+        out_row[first + k - 1] = gain
+        i += k
+        out = out_row
+    si, sdi = i, i + 1                                                      # the sensor
+    A[si, sdi] = 1.0
+    A[sdi, si], A[sdi, sdi] = -ws * ws, -np.sqrt(2.0) * ws
+    A[sdi] += ws * ws * _row(out, n)
+    i += 2
+    if T > 0:                                                               # 1 / (1 + s T)
+        A[i, si], A[i, i] = 1.0 / T, -1.0 / T
+        C[i] = 1.0
+    elif T < 0:                                                             # 1 - s T
+        C[si], C[sdi] = 1.0, -T
+    else:
+        C[si] = 1.0
+    return A, B[:, None], C[None, :]
+
+
+def _row(out, n: int) -> np.ndarray:
+    """A block's output as a row over the state (an index or a row already)."""
+    if isinstance(out, np.ndarray):
+        return out
+    row = np.zeros(n)
+    row[out] = 1.0
+    return row
 
 
 def modes_at_P(phi_E: np.ndarray, flange_origin_P) -> np.ndarray:

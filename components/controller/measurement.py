@@ -9,6 +9,7 @@ no forward kinematics; the core's module doc).
 from __future__ import annotations
 
 import operator
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -20,7 +21,7 @@ from .gravity import static_wrench_floats
 from .modes import joint_angles
 
 __all__ = ["sensor_wrench", "wrenches", "felt_at_rest", "felt_after", "predicted_pose", "pose_filter_at",
-           "pose_filter_after"]
+           "pose_filter_after", "AdaptedResponse", "REBUILD_FRACTION", "adapted_response"]
 
 
 def sensor_wrench(params, adc_counts) -> np.ndarray:
@@ -43,7 +44,7 @@ def wrenches(params, state, inputs, W_S: np.ndarray) -> dict:
     dynamic = np.array(list(map(operator.sub, measured_t, static_t)))     # measured - static
     if params.estimates_felt_acceleration:
         # ndarray.dot for @ in the filters: the same BLAS products at half the cost per call
-        felt = params.platform_response.C.dot(state.felt_filter)[0]     # the acceleration felt at t_n
+        felt = _felt(params, state).C.dot(state.felt_filter)[0]     # the acceleration felt at t_n
     if params._plates is not None:
         dynamic = dynamic + plates_compensation(params._plates, pose, state.command_twist, felt)
     if params.compensate_robot:
@@ -64,14 +65,14 @@ def felt_at_rest(params) -> np.ndarray | None:
 def felt_after(params, state) -> np.ndarray:
     """The felt-acceleration filter at t_{n+1}: the command in force over [t_n, t_{n+1})
     drives the estimate."""
-    return read_only(params.platform_response.A.dot(state.felt_filter)
-                     + params.platform_response.B * state.command_twist_dot)
+    f = _felt(params, state)
+    return read_only(f.A.dot(state.felt_filter) + f.B * state.command_twist_dot)
 
 
 def predicted_pose(params, state) -> np.ndarray:
     """The predicted actual pose at t_n (``pose_response``'s output: the command's deviation
     from home through the model of the legs and the sensor's filter)."""
-    return np.asarray(params.geometry.home_pose, dtype=float) + params.pose_response.C.dot(state.pose_filter)[0]
+    return np.asarray(params.geometry.home_pose, dtype=float) + _pose(params, state).C.dot(state.pose_filter)[0]
 
 
 def pose_filter_at(params, pose) -> np.ndarray | None:
@@ -86,6 +87,49 @@ def pose_filter_at(params, pose) -> np.ndarray | None:
 
 def pose_filter_after(params, state) -> np.ndarray:
     """The prediction's filter at t_{n+1}: the command pose in force over [t_n, t_{n+1}) drives it."""
-    f = params.pose_response
+    f = _pose(params, state)
     u = np.asarray(state.command_pose, dtype=float) - np.asarray(params.geometry.home_pose, dtype=float)
     return read_only(f.A.dot(state.pose_filter) + f.B * u)
+
+
+#: the identified mean gain's relative move from the one the estimate's and the prediction's
+#: filters were built at beyond which they are rebuilt (docs/compensation.md section 6): a
+#: matrix exponential each, about 0.2 ms, where a step costs a few; half a percent of the gain
+#: is under 0.4 % of the lead's lag, a tenth of the identification's own bias (3-5 % of the gain)
+REBUILD_FRACTION = 0.005
+
+
+@dataclass(frozen=True, eq=False)
+class AdaptedResponse:
+    """The estimate's and the prediction's filters rebuilt at an identified gain (None: the one
+    the controller does not use), and that gain, 1/s."""
+
+    gain_per_s: float
+    felt: object
+    pose: object
+
+
+def _felt(params, state):
+    r = getattr(state, "response", None)
+    return params.platform_response if r is None else r.felt
+
+
+def _pose(params, state):
+    r = getattr(state, "response", None)
+    return params.pose_response if r is None else r.pose
+
+
+def adapted_response(params, response: AdaptedResponse | None, gains) -> AdaptedResponse | None:
+    """The filters for the next step with the lead's gains now ``gains`` (extend, retract; None:
+    not adapted): ``response`` (None: the parameters' own, built at the lead's model's gains) until
+    the mean gain moves by more than :data:`REBUILD_FRACTION`, then rebuilt there. The filters'
+    states carry over as they stand: :class:`.emulation.LegResponse`'s coordinates keep their
+    meaning across gains."""
+    if params.leg_response is None or gains is None:
+        return response
+    gain = 0.5 * (gains[0] + gains[1])
+    built = (0.5 * (params.lead.gain_extend_per_s + params.lead.gain_retract_per_s) if response is None
+             else response.gain_per_s)
+    if abs(gain - built) <= REBUILD_FRACTION * built:
+        return response
+    return AdaptedResponse(gain, *params.leg_response.filters(gain))

@@ -21,7 +21,7 @@ from ..stewart.servo_params import ServoParams
 from . import admittance as adm
 from . import calibration as cal
 from . import force as fm
-from .emulation import plates_rigid_body
+from .emulation import LegResponse, plates_rigid_body
 from .gravity import GravityParams
 from .identify import IdentifyParams
 from .lead import LeadParams
@@ -104,6 +104,10 @@ class ControllerParams:
     identify : IdentifyParams or None
         Adapt the lead's gains to the legs' lag identified from their tracking error
         (:mod:`.identify`); needs the lead. None: the lead's model as given.
+    leg_response : LegResponse or None
+        With ``identify``: the legs' model ``platform_response`` and ``pose_response`` are built
+        from (:class:`.emulation.LegResponse`, at the lead's mean gain), rebuilt as the identified
+        gains move; None: they stay as built.
     admittance : AdmittanceParams or None
         Derived (not an argument): the model discretised at ``period_s``.
     """
@@ -159,6 +163,9 @@ class ControllerParams:
     # beyond the report: the lead's gains identified from the legs' tracking error (.identify);
     # off (the lead's fixed model)
     identify: IdentifyParams | None = None
+    # beyond the report: with identify, the model platform_response and pose_response were built
+    # from, rebuilt as the identified gains move (.emulation.LegResponse); None: built once
+    leg_response: LegResponse | None = None
     admittance: adm.AdmittanceParams | None = field(default=None, init=False)
     _plates: tuple | None = field(default=None, init=False, repr=False)
 
@@ -273,6 +280,14 @@ def _check_compensations(p: ControllerParams) -> None:
         raise TypeError("lead must be a LeadParams (lead.LeadParams)")
     if p.identify is not None and (not isinstance(p.identify, IdentifyParams) or p.identify.lead != p.lead):
         raise ValueError("identify (the lead adapted) needs the lead (lead) it was built for")
+    if p.leg_response is not None:
+        if not isinstance(p.leg_response, LegResponse) or p.identify is None:
+            raise ValueError("leg_response (the estimate and the prediction adapted) needs identify (the lead "
+                             "adapted) and an emulation.LegResponse")
+        if p.leg_response.felt != (p.platform_response is not None) or \
+                p.leg_response.pose != (p.pose_response is not None):
+            raise ValueError("leg_response must model the filters the controller has (platform_response, "
+                             "pose_response)")
     if p.pose_response is not None and not p.measures_wrench:
         raise ValueError("the predicted pose (pose_response) rotates the measured wrench: it needs force "
                          f"measurement in a mode that measures (mode {p.mode!r})")

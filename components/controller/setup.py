@@ -222,6 +222,16 @@ def controller_params(*, geometry, period_s: float, mode: str = "trajectory",
         model = admittance.load_admittance_model(admittance_file)
     else:
         model = admittance.DEFAULT_MODEL
+    felt_response = (legs_model.response(compensate_robot, lead)
+                     if compensate_plates or compensate_robot else None)
+    pose_response = legs_model.response(False, lead, pose=True) if compensate_predict else None
+    leg_response = None
+    if identify is not None and (felt_response is not None or pose_response is not None):
+        # the estimate and the prediction follow the identified gains (emulation.LegResponse):
+        # from the start in the coordinates their rebuilds keep
+        leg_response = legs_model.adapted(compensate_robot, lead, felt_response is not None,
+                                          pose_response is not None)
+        felt_response, pose_response = leg_response.filters(legs_model.mean_gain())
     return core.ControllerParams(
         geometry=geometry, period_s=period_s, trajectory=trajectory, safety=safety,
         round_commands=round_commands, mode=mode,
@@ -231,9 +241,8 @@ def controller_params(*, geometry, period_s: float, mode: str = "trajectory",
         force=force.force_params(mounting=mounting, bias_counts=bias, S_proc=s_proc),
         gravity=gravity_params, calibration_samples=calibration_samples, compensate_plates=compensate_plates,
         compensate_robot=compensate_robot,
-        platform_response=(legs_model.response(compensate_robot, lead)
-                           if compensate_plates or compensate_robot else None),
-        lead=lead, identify=identify, pose_response=legs_model.response(False, lead, pose=True) if compensate_predict else None)
+        platform_response=felt_response, lead=lead, identify=identify, pose_response=pose_response,
+        leg_response=leg_response)
 
 
 def _emulated(emulated: ModalSelection | None, admittance_file: str) -> ModalSelection | None:
@@ -309,9 +318,23 @@ class _LegModel:
         and so the sensor see, are in it too. The plates' estimate without the robot's
         compensation leaves them out (as committed with the plates' compensation; its goldens
         hold that estimate)."""
-        gain = 0.5 * (self.gain("extend") + self.gain("retract"))
+        gain = self.mean_gain()
         base = [(f.order, f.cutoff_rad_s) for f in self.servo.filters if f.location == "acceleration"]
         return emulation.platform_response(
             self.period_s, gain, self.servo.valve_tau_s, self.reference.cutoff_rad_s,
             self.sensor.filter_design.cutoff_rad_s / (2 * np.pi), base if acceleration_filters and not pose else (),
             None if lead is None else lead_mod.transfer(lead, gain), self.delay_s)
+
+    def mean_gain(self) -> float:
+        """The one loop gain of the estimate and the prediction: the mean of the two directions'."""
+        return 0.5 * (self.gain("extend") + self.gain("retract"))
+
+    def adapted(self, acceleration_filters: bool, lead: lead_mod.LeadParams | None, felt: bool,
+                pose: bool) -> emulation.LegResponse:
+        """:meth:`response`'s model, rebuilt at any gain (:class:`.emulation.LegResponse`): what the
+        estimate and the prediction use with the lead adapted."""
+        base = tuple((f.order, f.cutoff_rad_s) for f in self.servo.filters if f.location == "acceleration")
+        return emulation.LegResponse(
+            self.period_s, self.servo.valve_tau_s, self.reference.cutoff_rad_s,
+            self.sensor.filter_design.cutoff_rad_s / (2 * np.pi), base if acceleration_filters else (),
+            lead, self.delay_s, felt, pose)

@@ -368,6 +368,20 @@ def analysed_lead(c: ControllerParams, servo: ServoParams) -> ld.LeadParams | No
     return dataclasses.replace(c.lead, gain_extend_per_s=extend, gain_retract_per_s=retract)
 
 
+def analysed_responses(c: ControllerParams, servo: ServoParams) -> tuple:
+    """(the estimate's filter, the prediction's) the loop is analysed with: the controller's, or
+    with the lead adapted, the ones rebuilt at the mean of the gains :func:`analysed_lead`
+    converges to (:func:`..controller.measurement.adapted_response`: the estimate and the
+    prediction follow the identified gains as the lead does; within its rebuild fraction of
+    them, which the analysis leaves out)."""
+    f = c.platform_response if c.estimates_felt_acceleration else None
+    if c.leg_response is None:
+        return f, c.pose_response
+    lead = analysed_lead(c, servo)
+    felt, pose = c.leg_response.filters(0.5 * (lead.gain_extend_per_s + lead.gain_retract_per_s))
+    return (felt if f is not None else None), pose
+
+
 def _lead_coefficients(lead: ld.LeadParams, analysis: str) -> tuple[float, float]:
     """The lead's (a1, a2) for a valve gain analysed. The controller switches them with the
     sign of the leg's commanded rate; in an oscillation their describing function is the
@@ -467,9 +481,8 @@ class LoopModel:
         H = [scale * T @ self.P @ G @ Jinv for G, Jinv in ((G_pose, Jp_inv), (G_twist, Jt_inv), (G_twist_dot, Jt_inv))]
         I6 = np.eye(6)
         comp = c.estimates_felt_acceleration
-        f = c.platform_response if comp else None
+        f, pf = analysed_responses(c, p.servo)
         lead = analysed_lead(c, p.servo)
-        pf = c.pose_response
         nxi, ns = 6 * ch.n, a.n_states
         layout = {"chain": slice(0, nxi), "model": slice(nxi, nxi + ns), "pose": slice(nxi + ns, nxi + ns + 6)}
         n = nxi + ns + 6

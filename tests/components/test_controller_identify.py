@@ -11,8 +11,9 @@ import pytest
 
 from components.controller import identify as idf
 from components.controller import lead as ld
+from components.controller import measurement
 from components.controller import setup
-from components.stability.ves_loop import analysed_lead
+from components.stability.ves_loop import analysed_lead, analysed_responses
 from components.stewart.geometry import load_geometry
 from components.stewart.servo_params import ServoParams, loop_gain_per_s
 
@@ -137,3 +138,97 @@ def test_the_stability_model_analyses_the_lead_at_its_convergence_on_the_legs_ow
     # without adaptation the analysed lead is the controller's own
     fixed = setup.controller_params(geometry=geometry, period_s=H, compensate_lead=True)
     assert analysed_lead(fixed, servo) is fixed.lead
+
+
+# -- the estimate and the prediction adapted with the lead --------------------------------------
+
+def _impulse(f, steps=300):
+    x, out = f.B[:, 0].copy(), []
+    for _ in range(steps):
+        out.append(float(f.C[0] @ x))
+        x = f.A @ x
+    return np.array(out)
+
+
+def _adapted(tuning=1.25, **kw):
+    return setup.controller_params(geometry=load_geometry(), period_s=H, compensate_plates=True,
+                                   compensate_lead=True, compensate_predict=True, lead_adapt=True,
+                                   lead_adapt_tuning=tuning, **kw)
+
+
+@pytest.mark.parametrize("robot, delay_s", [(False, 0.0), (True, 0.01), (True, -0.01)])
+def test_the_adapted_filters_are_the_fixed_models_at_any_gain(robot, delay_s):
+    # the series of blocks rebuilt at a gain against the one transfer function built from scratch there
+    geometry = load_geometry()
+    for scale in (0.8, 1.0, 1.37):
+        m = setup._LegModel(geometry, setup.DEFAULT_LEG_KP, H, "", scale, delay_s)
+        lead = m.lead(setup.LEAD_CUTOFF_HZ, None)
+        adapted = m.adapted(robot, lead, True, True)
+        for pose in (False, True):
+            fixed = _impulse(m.response(robot, lead, pose=pose))
+            rebuilt = _impulse(adapted.filter(m.mean_gain(), pose=pose))
+            # the one polynomial ratio's realisation rounds at 1e-7 (coefficients over ten decades)
+            assert np.abs(rebuilt - fixed).max() < 1e-6 * np.abs(fixed).max()
+
+
+def test_a_rebuilt_filter_is_the_one_built_from_scratch_at_the_identified_gain():
+    p = _adapted()
+    assert p.leg_response is not None and p.identify is not None
+    start = 0.5 * (p.lead.gain_extend_per_s + p.lead.gain_retract_per_s)
+    # within the rebuild fraction nothing is rebuilt; beyond it, at the mean of the lead's gains
+    near = [(1.0 + 0.5 * measurement.REBUILD_FRACTION) * p.lead.gain(d) for d in idf.DIRECTIONS]
+    assert measurement.adapted_response(p, None, near) is None
+    moved = [1.1 * p.lead.gain_extend_per_s, 1.2 * p.lead.gain_retract_per_s]
+    r = measurement.adapted_response(p, None, moved)
+    assert r.gain_per_s == pytest.approx(0.5 * sum(moved), rel=1e-15)
+    again = _adapted(leg_model_gain_scale=r.gain_per_s / start)      # the model at that gain from scratch
+    for mine, scratch in ((r.felt, again.platform_response), (r.pose, again.pose_response)):
+        assert np.array_equal(mine.A, scratch.A) or np.allclose(mine.A, scratch.A, rtol=1e-12, atol=1e-15)
+        assert np.abs(_impulse(mine) - _impulse(scratch)).max() < 1e-12 * np.abs(_impulse(scratch)).max()
+    assert measurement.adapted_response(p, r, [(1.0 + 0.5 * measurement.REBUILD_FRACTION) * g for g in moved]) is r
+    # off by default: no model to rebuild, the filters the goldens hold
+    fixed = setup.controller_params(geometry=load_geometry(), period_s=H, compensate_plates=True,
+                                    compensate_lead=True, compensate_predict=True)
+    assert fixed.leg_response is None and measurement.adapted_response(fixed, None, moved) is None
+
+
+def test_the_state_carried_across_a_rebuild_keeps_the_output_continuous_and_rest_at_rest():
+    p = _adapted()
+    old = p.platform_response
+    new = measurement.adapted_response(p, None, [1.15 * p.lead.gain(d) for d in idf.DIRECTIONS]).felt
+    u = lambda k: math.sin(2 * math.pi * 0.4 * k * H) + 0.3 * math.sin(2 * math.pi * 1.1 * k * H)  # noqa: E731
+    x = np.zeros(old.n_states)
+    scratch = np.zeros(new.n_states)                # the new filter driven from the start
+    for k in range(400):
+        x, scratch = old.A @ x + old.B[:, 0] * u(k), new.A @ scratch + new.B[:, 0] * u(k)
+    before = float(old.C[0] @ x)
+    after = [float(new.C[0] @ x)]
+    carried = x
+    for k in range(400, 600):
+        carried, scratch = new.A @ carried + new.B[:, 0] * u(k), new.A @ scratch + new.B[:, 0] * u(k)
+        after.append(float(new.C[0] @ carried))
+    size = max(abs(v) for v in after)
+    # the output is continuous at the change (the last block's state carries over), steps no
+    # more than the input moves it in a step, and joins the new filter's own within its memory
+    assert after[0] == before
+    assert max(abs(b - a) for a, b in zip(after, after[1:])) < 0.1 * size
+    assert abs(after[-1] - float(new.C[0] @ scratch)) < 1e-4 * size
+    # at rest under a held input every block holds the input, whatever the gain
+    pose = p.pose_response
+    new_pose = measurement.adapted_response(p, None, [0.7 * p.lead.gain(d) for d in idf.DIRECTIONS]).pose
+    rest = np.linalg.solve(np.eye(pose.n_states) - pose.A, pose.B[:, 0])
+    assert np.allclose(new_pose.A @ rest + new_pose.B[:, 0], rest, rtol=0, atol=1e-12)
+
+
+def test_the_stability_model_analyses_the_estimate_and_the_prediction_at_the_converged_gains():
+    geometry = load_geometry()
+    servo = ServoParams.from_geometry(geometry)
+    p = _adapted(leg_model_gain_scale=1.0)
+    lead = analysed_lead(p, servo)
+    felt, pose = analysed_responses(p, servo)
+    expect = p.leg_response.filters(0.5 * (lead.gain_extend_per_s + lead.gain_retract_per_s))
+    for mine, want in zip((felt, pose), expect):
+        assert np.array_equal(mine.A, want.A) and np.array_equal(mine.B, want.B)
+    fixed = setup.controller_params(geometry=geometry, period_s=H, compensate_plates=True, compensate_lead=True,
+                                    compensate_predict=True)
+    assert analysed_responses(fixed, servo) == (fixed.platform_response, fixed.pose_response)
