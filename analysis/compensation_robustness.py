@@ -1,7 +1,7 @@
 """The robustness of the legs' lag compensation (docs/compensation.md section 5, README 4.3):
 one sweep file per compensated case, written from one pattern, and the table of their runs.
 
-    python analysis/compensation_robustness.py write [--check]
+    python analysis/compensation_robustness.py write [--check] [--adapt]
     python analysis/compensation_robustness.py table [--results DIR] [--cases CASE ...]
 
 ``write`` writes ``sweeps/compensation_robustness_<case>.toml`` for the eight cases of
@@ -11,7 +11,11 @@ own tuning: the compensations' model of the legs (``compensate.leg_model``) with
 gains 0.8, 1.0 and 1.2 times the tuned ones (the scenario's ``gain_scale``, read from it)
 and its delay -10 ms, 0 and +10 ms; nine 35 s runs against the case's direct simulation.
 The sweep format has no include, so the pattern is here and the files are its output (a
-test holds the committed files to it).
+test holds the committed files to it). ``--adapt`` writes them with the lead adapted
+(``compensate.lead.adapt``, docs/compensation.md section 6) in the sweep's overrides, its
+tuning the scenario's (``compensate.lead.adapt.tuning``, else its ``gain_scale``), for
+scenarios that have it off; the grid is then the identifier's prior (the model's gains
+over the tuning) wrong by the same factors and delays.
 
 ``table`` reads the sweeps' results (``ves-cosim sweep sweeps/compensation_robustness_<case>.toml
 --workers 1``, by default under ``results/sweeps/<file stem>/``) and prints, per case and
@@ -74,7 +78,7 @@ PATTERN = '''\
 description = "Legs' lag compensation, {title}: the legs' model wrong by +-20 % in gain, +-10 ms in delay"
 scenario = "../scenarios/srms_{case}_ves_compensated.toml"
 
-[[grid]]
+{adapt}[[grid]]
 name = "model_gain"        # the model's loop gains over the tuned ones
 values = [{gains}]
 set = {{ "controller.compensate.leg_model.gain_scale" = {{ scale = {tuned!r} }} }}
@@ -134,15 +138,32 @@ def tuned_gain_scale(case: str) -> float:
     return float(parameters.get("compensate.leg_model.gain_scale", 1.0))
 
 
+def adapt_tuning(case: str) -> float:
+    """The tuning of the case's lead adapted: the scenario's ``compensate.lead.adapt.tuning``, else
+    its ``gain_scale`` (so that the identifier's prior is the legs as the parameters give them)."""
+    path = sc.ves_path(case, SCENARIO_DIR, "compensated")
+    parameters = tomllib.loads(path.read_text(encoding="utf-8"))["instances"]["controller"]["parameters"]
+    return float(parameters.get("compensate.lead.adapt.tuning", tuned_gain_scale(case)))
+
+
+ADAPT = '''[overrides]                # the lead adapted (docs/compensation.md section 6): the grid moves its prior
+"controller.compensate.lead.adapt" = true
+"controller.compensate.lead.adapt.tuning" = {tuning!r}
+
+'''
+
+
 def sweep_path(case: str) -> Path:
     return SWEEP_DIR / f"compensation_robustness_{case}.toml"
 
 
-def sweep_text(case: str) -> str:
-    """The sweep file of one case (the pattern with its tuning and its scenarios' names)."""
+def sweep_text(case: str, adapt: bool = False) -> str:
+    """The sweep file of one case (the pattern with its tuning and its scenarios' names; ``adapt``:
+    with the lead adapted in its overrides)."""
     path = sc.ves_path(case, SCENARIO_DIR, "compensated")
     stop = tomllib.loads(path.read_text(encoding="utf-8"))["simulation"]["stop"]
     return PATTERN.format(case=case, title=_title(case), tuned=tuned_gain_scale(case), stop=stop,
+                          adapt=ADAPT.format(tuning=adapt_tuning(case)) if adapt else "",
                           gains=", ".join(repr(g) for g in MODEL_GAINS),
                           delays=", ".join(repr(d) for d in MODEL_DELAYS_S))
 
@@ -151,10 +172,10 @@ def compensated_cases() -> list[str]:
     return [c for c in sc.cases() if sc.ves_path(c, SCENARIO_DIR, "compensated").is_file()]
 
 
-def write(check: bool = False) -> int:
+def write(check: bool = False, adapt: bool = False) -> int:
     stale = []
     for case in compensated_cases():
-        path, text = sweep_path(case), sweep_text(case)
+        path, text = sweep_path(case), sweep_text(case, adapt)
         if check:
             if not path.is_file() or path.read_text(encoding="utf-8") != text:
                 stale.append(path)
@@ -272,12 +293,13 @@ def main(argv=None) -> int:
     sub = ap.add_subparsers(dest="command", required=True)
     w = sub.add_parser("write", help="write the sweep files from the pattern")
     w.add_argument("--check", action="store_true", help="write nothing; exit 1 when a committed file differs")
+    w.add_argument("--adapt", action="store_true", help="with the lead adapted in the sweeps' overrides")
     t = sub.add_parser("table", help="tabulate the sweeps' runs")
     t.add_argument("--results", type=Path, default=RESULTS_DIR, help="the sweeps' output folders' parent")
     t.add_argument("--cases", nargs="+", default=None)
     args = ap.parse_args(argv)
     if args.command == "write":
-        return write(args.check)
+        return write(args.check, args.adapt)
     return table(args.cases or compensated_cases(), args.results)
 
 
