@@ -38,10 +38,13 @@ hold's lag as the lead models them), K_hat clamped to ``band`` times the prior; 
 uses the gains ``tuning`` x K_hat (the case's tuning, a factor on the legs' gains as identified
 where the fixed lead had it on the gains as modelled) and the lead's a2 formula at them.
 
-What the compensations' estimate and prediction model of the legs is not adapted: their
-filters are built once, and a model and the lead built from it invert each other to second
-order whatever the gain (their product is 1 + O(s^3)), so the estimate's error follows the
-lead's, which this corrects.
+The compensations' estimate of the felt acceleration and the prediction's pose filter model
+the legs under the lead at one gain, the mean of the lead's two: with the lead adapted they
+follow it (:func:`.measurement.adapted_response`, :class:`.emulation.LegResponse`), rebuilt
+when the identified mean gain has moved by more than half a percent. A model and the lead
+built from it invert each other to second order whatever the gain (their product is
+1 + O(s^3)), but left at a wrong gain the estimate and the prediction lag as the wrong model
+does, and at the emulated modes near 1 Hz that lag is what is left of the error.
 """
 from __future__ import annotations
 
