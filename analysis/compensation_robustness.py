@@ -11,11 +11,12 @@ own tuning: the compensations' model of the legs (``compensate.leg_model``) with
 gains 0.8, 1.0 and 1.2 times the tuned ones (the scenario's ``gain_scale``, read from it)
 and its delay -10 ms, 0 and +10 ms; nine 35 s runs against the case's direct simulation.
 The sweep format has no include, so the pattern is here and the files are its output (a
-test holds the committed files to it). ``--adapt`` writes them with the lead adapted
-(``compensate.lead.adapt``, docs/compensation.md section 6) in the sweep's overrides, its
-tuning the scenario's (``compensate.lead.adapt.tuning``, else its ``gain_scale``), for
-scenarios that have it off; the grid is then the identifier's prior (the model's gains
-over the tuning) wrong by the same factors and delays.
+test holds the committed files to it). A scenario with the lead adapted
+(``compensate.lead.adapt``, docs/compensation.md section 6) has its sweep state it in the
+overrides with its tuning (``compensate.lead.adapt.tuning``); ``--adapt`` writes that for
+the scenarios that have it off too (the tuning then their ``gain_scale``). The grid is then
+the identifier's prior (the model's gains over the tuning) wrong by the same factors and
+delays.
 
 ``table`` reads the sweeps' results (``ves-cosim sweep sweeps/compensation_robustness_<case>.toml
 --workers 1``, by default under ``results/sweeps/<file stem>/``) and prints, per case and
@@ -138,6 +139,13 @@ def tuned_gain_scale(case: str) -> float:
     return float(parameters.get("compensate.leg_model.gain_scale", 1.0))
 
 
+def adapts(case: str) -> bool:
+    """Whether the case's compensated scenario has the lead adapted (``compensate.lead.adapt``)."""
+    path = sc.ves_path(case, SCENARIO_DIR, "compensated")
+    parameters = tomllib.loads(path.read_text(encoding="utf-8"))["instances"]["controller"]["parameters"]
+    return bool(parameters.get("compensate.lead.adapt", False))
+
+
 def adapt_tuning(case: str) -> float:
     """The tuning of the case's lead adapted: the scenario's ``compensate.lead.adapt.tuning``, else
     its ``gain_scale`` (so that the identifier's prior is the legs as the parameters give them)."""
@@ -163,7 +171,7 @@ def sweep_text(case: str, adapt: bool = False) -> str:
     path = sc.ves_path(case, SCENARIO_DIR, "compensated")
     stop = tomllib.loads(path.read_text(encoding="utf-8"))["simulation"]["stop"]
     return PATTERN.format(case=case, title=_title(case), tuned=tuned_gain_scale(case), stop=stop,
-                          adapt=ADAPT.format(tuning=adapt_tuning(case)) if adapt else "",
+                          adapt=ADAPT.format(tuning=adapt_tuning(case)) if adapt or adapts(case) else "",
                           gains=", ".join(repr(g) for g in MODEL_GAINS),
                           delays=", ".join(repr(d) for d in MODEL_DELAYS_S))
 

@@ -48,7 +48,7 @@ folder):
    of the baseline difference it removes);
 11. ``uncompensated``: only with ``--variant compensated``, where 10 is already on: the
    legs' lag compensation off (``compensate.robot``, ``compensate.lead`` and
-   ``compensate.predict`` false, docs/compensation.md, and the legs' model back at their
+   ``compensate.predict`` false, the lead's adaptation with them, docs/compensation.md, and the legs' model back at their
    own gains, which the plates' compensation reads too): the as-built controller, run as long
    as the compensated scenario; like 8 it switches a cause *on*, so the row reports what the
    compensation removes, (RMS without - baseline) / baseline.
@@ -223,6 +223,10 @@ def overrides(spec, variant: str, folder: Path) -> dict:
         # the plates' compensation reads the same model of the legs: back at the legs' own
         # gains it is the as-built controller's (the mode rule, -1, then settles its modes)
         o |= _parameter(spec, "controller", "compensate.leg_model.gain_scale", 1.0)
+        # the lead adapted goes with the lead (the controller refuses one without the other)
+        if spec.parameters("controller").get("compensate.lead.adapt", False):
+            o |= (_parameter(spec, "controller", "compensate.lead.adapt", False)
+                  | _parameter(spec, "controller", "compensate.lead.adapt.tuning", 1.0))
     elif variant == "all":
         for v in SINGLE:
             o |= overrides(spec.with_overrides(o), v, folder)
