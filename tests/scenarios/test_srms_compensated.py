@@ -32,16 +32,20 @@ CASES = ("unberth_doss", "low_hover_doss", "deploy_doss", "capture_doss",
 PEAK_RATIO, CORRELATION = sc.PEAK_RATIO_GOAL, sc.CORRELATION_GOAL
 FREQUENCY_RTOL, DAMPING_RTOL = sc.FREQUENCY_GOAL, sc.DAMPING_GOAL
 
-#: cases out of reach after the tuning, with what limits them (docs/compensation.md, section 3)
+#: cases out of reach after the tuning, with what limits them (docs/compensation.md, sections 3 and 6)
 OUT_OF_REACH: dict[str, str] = {
-    "unberth_puma560": "the residual damping 0.0244 against the direct 0.0169 (+44 %) at gain_scale 0.8 (peaks "
-                       "1.04, 0.96, correlations 0.962, 0.974, frequency +0.9 % meet the goal): more lead "
-                       "loses the loop (predicted unstable at 0.78), the stability margin limits it",
-    "low_hover_puma560": "quantization: correlation 0.92 and frequency +5.1 % (damping 0.053 against 0.017); "
-                         "with the legs', D/A and command quantization off the same run gives 0.993, +0.8 %",
-    "deploy_puma560": "peak ratio 1.11 (correlation 0.991, frequency +1.1 %, damping +7 %): the PUMA 560's "
-                      "sub-millimetre motion is a few transducer counts, and the peaks swing by 0.1 with the "
-                      "tuning (0.90 at 1.25, 1.11 at 1.1)",
+    "unberth_puma560": "the residual damping 0.0367 against the direct 0.0169 (+117 %), correlations 0.905, "
+                       "0.914 and frequency +3.0 % with the lead adapted at 0.8 (peaks 1.04, 0.96 meet the "
+                       "goal): a 0.79 Hz component below one leg transducer count grows over the residual "
+                       "(with the quantization off it decays); the fixed lead gave +44 %, and more of it lost "
+                       "the loop (predicted unstable at gain_scale 0.78)",
+    "low_hover_puma560": "quantization: correlation 0.92 and frequency +2.9 % (damping 0.042 against 0.017) with "
+                         "the lead adapted; with the legs', D/A and command quantization off the fixed lead's "
+                         "run gives 0.993, +0.8 %",
+    "deploy_puma560": "damping 0.0222 against 0.0167 (+33 %) with the lead adapted (peaks 1.10, 1.09, "
+                      "correlation 0.992, frequency +1.7 % meet the goal): the PUMA 560's sub-millimetre motion "
+                      "is a few transducer counts, and its peaks and damping swing with the tuning (the fixed "
+                      "lead: peaks 1.11, damping +7 %)",
 }
 
 
@@ -105,20 +109,13 @@ def test_an_over_tuned_compensation_is_predicted_unstable_refused_and_grows(tmp_
         assert g.envelope[-2:].max() > 10 * g.envelope[:2].min(), (i, g.envelope)
 
 
-#: the robustness the tuning leaves (README 4.3, docs/compensation.md section 5): the points of
-#: the sweep's grid (model gain over the tuned one, model delay [s]) predicted unstable. The
-#: cases tuned to the legs as modelled (1.0) or slower have no margin for a model 20 % slower
-#: and 10 ms later still, nor (capture DOSS, unberth PUMA 560) for 10 ms more delay alone;
-#: of those tuned to 1.25, the unberth DOSS and the low hover PUMA 560 stand the whole grid.
-UNSTABLE_POINTS = {
-    "unberth_doss": set(), "low_hover_puma560": set(),
-    "low_hover_doss": {(0.8, 0.01)},
-    "deploy_doss": {(0.8, 0.0), (0.8, 0.01)},
-    "capture_doss": {(0.8, 0.0), (0.8, 0.01), (1.0, 0.01)},
-    "unberth_puma560": {(0.8, -0.01), (0.8, 0.0), (0.8, 0.01), (1.0, 0.01)},
-    "deploy_puma560": {(0.8, 0.01)},
-    "capture_puma560": {(0.8, 0.01)},
-}
+#: the robustness the tuning leaves (README 4.3, docs/compensation.md sections 5 and 6): the
+#: points of the sweep's grid (model gain over the tuned one, model delay [s]) predicted
+#: unstable. With the lead adapted (the committed scenarios) the grid moves the identifier's
+#: prior, which it forgets: the loop is analysed where the lead, the estimate and the
+#: prediction converge, on the legs' own gains, and every case stands the whole grid (with a
+#: fixed lead five cases did not stand a model 20 % slower and 10 ms later, docs section 6).
+UNSTABLE_POINTS = {case: set() for case in CASES}
 
 
 @pytest.mark.study
@@ -170,9 +167,10 @@ def test_every_compensated_case_has_its_robustness_sweep_over_its_own_tuning():
 #: what the robustness runs showed (README 4.3), at points whose run is clear either way:
 #: (case, point index in its sweep, its model gain x tuned and delay, what the run does)
 ROBUSTNESS_RUNS = [
-    ("capture_doss", 2, (0.8, 0.01), "grows"),            # predicted unstable, and the run grows
-    ("low_hover_puma560", 2, (0.8, 0.01), "grows"),       # predicted stable, and yet the run grows
-    ("unberth_puma560", 5, (1.0, 0.01), "decays"),        # predicted unstable, and yet the run decays
+    ("capture_doss", 2, (0.8, 0.01), "decays"),           # grew with the fixed lead (+0.081 1/s); adapted it decays
+    ("low_hover_puma560", 2, (0.8, 0.01), "decays"),      # grew with the fixed lead though predicted stable
+    ("unberth_puma560", 4, (1.0, 0.0), "grows"),          # as tuned, predicted stable, and yet a sub-count
+                                                          # 0.79 Hz component grows (quantization off, it decays)
     ("low_hover_doss", 4, (1.0, 0.0), "decays"),          # as tuned
 ]
 
