@@ -264,7 +264,8 @@ def _pct(x: float) -> str:
 
 
 def case_table(case: str, rows: list[dict]) -> str:
-    lines = [f"**{case}** (tuned gain_scale {tuned_gain_scale(case)!r})", "",
+    adapted = f", the lead adapted, tuning {adapt_tuning(case)!r}" if adapts(case) else ""
+    lines = [f"**{case}** (tuned gain_scale {tuned_gain_scale(case)!r}{adapted})", "",
              "| model's gain x tuned, delay | prediction (growth 1/s, at Hz) | run (growth 1/s at that mode) | "
              "peak ratio (translation) | correlation | frequency | damping | leg speed, valve current |",
              "|---|---|---|---|---|---|---|---|"]
