@@ -76,8 +76,11 @@ def test_every_compensated_case_is_predicted_stable_with_a_margin(case):
 
 
 #: over-tuned: the lead's and the estimate's model of the legs three times too slow, so the
-#: commands lead by about three times the legs' lag (docs/compensation.md)
-OVER_TUNED = {"instances.controller.parameters.compensate.leg_model.gain_scale": 0.3, "simulation.stop": 4.0}
+#: commands lead by about three times the legs' lag (docs/compensation.md section 4); the lead
+#: fixed, since adapted it would take the model for a prior and identify the legs (within its
+#: band of 0.5-2 x that prior)
+OVER_TUNED = {"instances.controller.parameters.compensate.leg_model.gain_scale": 0.3,
+              "instances.controller.parameters.compensate.lead.adapt": False, "simulation.stop": 4.0}
 
 
 def test_an_over_tuned_compensation_is_predicted_unstable_refused_and_grows(tmp_path, capsys):
