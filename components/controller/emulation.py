@@ -118,7 +118,7 @@ class LegResponse:
     :func:`platform_response` realises its product of transfer functions in the controllable
     canonical form of one polynomial ratio, whose states are derivatives of a partial state that
     the gain rescales: across a change of gain they would mean something else and the output
-    would step (and mapping them through the filter's observability, conditioned at 1e14-1e20
+    would step (and mapping them through the filter's observability, conditioned at 1e13-1e20
     here, is not exact). Here the same product is the series of its physical blocks, each with
     its own states: filter 1 (the reference z and its rate), the lead's low-pass of z'' (h), the
     legs (their output l and its rate: tau l'' + l' = K (r - l), r = z + a1 z' + a2 h), the

@@ -94,8 +94,9 @@ def pose_filter_after(params, state) -> np.ndarray:
 
 #: the identified mean gain's relative move from the one the estimate's and the prediction's
 #: filters were built at beyond which they are rebuilt (docs/compensation.md section 6): a
-#: matrix exponential each, about 0.2 ms, where a step costs a few; half a percent of the gain
-#: is under 0.4 % of the lead's lag, a tenth of the identification's own bias (3-5 % of the gain)
+#: matrix exponential each (0.3-0.5 ms for the two), about a hundred times in a 35 s run; half a
+#: percent of the gain is under 0.4 % of the lead's lag, a tenth of the identification's own
+#: bias (3-5 % of the gain)
 REBUILD_FRACTION = 0.005
 
 
@@ -110,13 +111,11 @@ class AdaptedResponse:
 
 
 def _felt(params, state):
-    r = getattr(state, "response", None)
-    return params.platform_response if r is None else r.felt
+    return params.platform_response if state.response is None else state.response.felt
 
 
 def _pose(params, state):
-    r = getattr(state, "response", None)
-    return params.pose_response if r is None else r.pose
+    return params.pose_response if state.response is None else state.response.pose
 
 
 def adapted_response(params, response: AdaptedResponse | None, gains) -> AdaptedResponse | None:
