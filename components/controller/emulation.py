@@ -52,15 +52,16 @@ the robot's motion):
 """
 from __future__ import annotations
 
-import numpy as np
-
 from dataclasses import dataclass
+
+import numpy as np
 
 from ..filters import DiscreteFilter, FilterDesign, analog_ba, discretize_transfer_function, zoh
 from ..frames import rotation_xyz
 from ..modal.model import augmented_mass
 from ..rigid_body import combined, cross_matrix, spatial_inertia, velocity_wrench
 from ..manipulator.model import mass_properties
+from . import lead as lead_mod
 
 
 def _signal():
@@ -172,7 +173,6 @@ class LegResponse:
 def _leg_response_ss(m: LegResponse, K: float, acceleration_filters) -> tuple:
     """(A, B, C) of :class:`LegResponse`'s series of blocks at loop gain K (state layout: z, z',
     [h], l, l', acceleration filters, s, s', [d])."""
-    from . import lead as lead_mod
     wc, ws, tau, T = float(m.filter_cutoff_rad_s), 2.0 * np.pi * float(m.sensor_cutoff_hz), float(m.valve_tau_s), \
         float(m.delay_s)
     blocks = []
