@@ -363,7 +363,16 @@ def entry() -> None:
     process caught as a failed run (exit code 3, master/process_exit.py)."""
     from master.process_exit import exit_now, install_native_hook
     install_native_hook()
-    exit_now(main())
+    try:
+        code = main()
+    except SystemExit as exc:
+        # argparse's --help, --version and usage errors (it has printed its text): the
+        # process must still end through exit_now, since with the native hook in place the
+        # C library's exit calls into a Python that is gone (a segmentation fault, exit 139)
+        code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+        if isinstance(exc.code, str):
+            print(exc.code, file=sys.stderr)
+    exit_now(code)
 
 
 if __name__ == "__main__":

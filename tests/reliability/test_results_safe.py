@@ -405,3 +405,17 @@ def test_a_nul_byte_in_a_declared_output_file_is_refused_at_load(tmp_path, capsy
                     '[instances.controller.parameters]\n"calibration.output" = "a\\u0000b.toml"\n')
     rc, err = run(capsys, "validate", path)
     assert rc == 2 and "NUL byte" in err and "calibration.output" in err, err
+
+
+@pytest.mark.parametrize("args, code, stream, text", [
+    (["--help"], 0, "stdout", "usage: ves-cosim"),
+    (["run", "--help"], 0, "stdout", "usage: ves-cosim run"),
+    (["no-such-command"], 2, "stderr", "invalid choice: 'no-such-command'"),
+])
+def test_the_commands_own_help_and_usage_errors_end_with_their_exit_code(args, code, stream, text):
+    """argparse ends them with SystemExit; the command still ends through exit_now (with the
+    native exit hook in place the C library's exit called into a finalised Python: exit 139)."""
+    proc = cli(args)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == code, (proc.returncode, err)
+    assert text in (out if stream == "stdout" else err)
