@@ -56,6 +56,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..arrays import read_only
 from ..filters import DiscreteFilter, FilterDesign, analog_ba, discretize_transfer_function, zoh
 from ..frames import rotation_xyz
 from ..modal.model import augmented_mass
@@ -157,12 +158,7 @@ class LegResponse:
         """The estimate's filter (``pose``: the prediction's) at the legs' loop gain, 1/s."""
         A, B, C = _leg_response_ss(self, float(loop_gain_per_s), () if pose else self.acceleration_filters)
         Ad, Bd = zoh(A, B, float(self.period_s))
-        mats = []
-        for m in (Ad, Bd, C, np.zeros((1, 1))):
-            m = np.array(m, dtype=float)
-            m.setflags(write=False)
-            mats.append(m)
-        return DiscreteFilter(*mats, dt=float(self.period_s))
+        return DiscreteFilter(*map(read_only, (Ad, Bd, C, np.zeros((1, 1)))), dt=float(self.period_s))
 
     def filters(self, loop_gain_per_s: float) -> tuple:
         """(estimate, prediction) at the gain, None for the one the controller does not use."""

@@ -319,10 +319,9 @@ class _LegModel:
         compensation leaves them out (as committed with the plates' compensation; its goldens
         hold that estimate)."""
         gain = self.mean_gain()
-        base = [(f.order, f.cutoff_rad_s) for f in self.servo.filters if f.location == "acceleration"]
         return emulation.platform_response(
-            self.period_s, gain, self.servo.valve_tau_s, self.reference.cutoff_rad_s,
-            self.sensor.filter_design.cutoff_rad_s / (2 * np.pi), base if acceleration_filters and not pose else (),
+            self.period_s, gain, self.servo.valve_tau_s, self.reference.cutoff_rad_s, self._sensor_cutoff_hz(),
+            list(self._acceleration_filters()) if acceleration_filters and not pose else (),
             None if lead is None else lead_mod.transfer(lead, gain), self.delay_s)
 
     def mean_gain(self) -> float:
@@ -333,8 +332,13 @@ class _LegModel:
                 pose: bool) -> emulation.LegResponse:
         """:meth:`response`'s model, rebuilt at any gain (:class:`.emulation.LegResponse`): what the
         estimate and the prediction use with the lead adapted."""
-        base = tuple((f.order, f.cutoff_rad_s) for f in self.servo.filters if f.location == "acceleration")
         return emulation.LegResponse(
-            self.period_s, self.servo.valve_tau_s, self.reference.cutoff_rad_s,
-            self.sensor.filter_design.cutoff_rad_s / (2 * np.pi), base if acceleration_filters else (),
-            lead, self.delay_s, felt, pose)
+            self.period_s, self.servo.valve_tau_s, self.reference.cutoff_rad_s, self._sensor_cutoff_hz(),
+            self._acceleration_filters() if acceleration_filters else (), lead, self.delay_s, felt, pose)
+
+    def _acceleration_filters(self) -> tuple:
+        """The servo's filters on the leg accelerations (filter 3) as (order, cut-off rad/s)."""
+        return tuple((f.order, f.cutoff_rad_s) for f in self.servo.filters if f.location == "acceleration")
+
+    def _sensor_cutoff_hz(self) -> float:
+        return self.sensor.filter_design.cutoff_rad_s / (2 * np.pi)
